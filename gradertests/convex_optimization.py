@@ -1,0 +1,295 @@
+"""Hidden checks of assignment 01_convex_optimization: solve_lp, solve_qp, min_norm_solution.
+
+A hidden test cell calls one ``check_*`` function with the student's function and a
+seed. Every judgement is a property of the returned point: feasibility and an
+objective value no worse than an independent solve (optimal points need not be
+unique), or the right error on an infeasible or unbounded problem.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+
+from gradertests.harness import Call, Case, Check, Outcome, bind, run
+from gradertests.reference.convex_optimization import lp_optimum, min_norm_point, qp_optimum
+from graspkit.problems import (
+    as_rng,
+    infeasible_lp,
+    random_linear_system,
+    random_lp,
+    random_qp,
+    unbounded_lp,
+)
+
+__all__ = ["check_solve_lp", "check_solve_qp", "check_min_norm_solution", "CHECKS"]
+
+FEASIBILITY_TOL = 1e-6
+OBJECTIVE_TOL = 1e-5
+POINT_TOL = 1e-5
+
+
+def _scale(value: float | np.ndarray) -> float:
+    return 1.0 + float(np.max(np.abs(value))) if np.size(value) else 1.0
+
+
+def _as_point(outcome: Outcome, n: int) -> tuple[np.ndarray | None, str | None]:
+    """The returned point as a length-``n`` vector, or the phrase saying why it is not one."""
+    if outcome.raised:
+        return None, f"raised {outcome.describe_error()} where an optimal point exists"
+    value = outcome.value
+    if not isinstance(value, np.ndarray):
+        return None, f"should return a numpy array of shape ({n},), got {type(value).__name__}"
+    if value.shape != (n,):
+        return None, f"should return an array of shape ({n},), got shape {value.shape}"
+    if not np.all(np.isfinite(value)):
+        return None, "returned an array holding NaN or infinity"
+    return value, None
+
+
+def _infeasibility(x: np.ndarray, A, b, D, e) -> str | None:
+    if A is not None and np.any(A @ x - b > FEASIBILITY_TOL * _scale(b)):
+        return "the returned x violates A x <= b"
+    if D is not None and np.any(np.abs(D @ x - e) > FEASIBILITY_TOL * _scale(e)):
+        return "the returned x violates D x = e"
+    return None
+
+
+def _expected_error(outcome: Outcome, status: str) -> str | None:
+    """Judge a case that must raise a ValueError whose message names ``status``."""
+    if not outcome.raised:
+        return f"returned a value instead of raising ValueError for an {status} problem"
+    if outcome.error not in {"ValueError", "SolveError"}:
+        return f"raised {outcome.error} instead of ValueError for an {status} problem"
+    if status[:7] not in outcome.message.lower():
+        return f"raised ValueError, but its message does not name the status '{status}'"
+    return None
+
+
+def _judge_program(case: Case, outcome: Outcome, objective) -> str | None:
+    """Shared judge of solve_lp and solve_qp: the error cases, then feasibility and value."""
+    status = case.data["status"]
+    if status != "optimal":
+        return _expected_error(outcome, status)
+    A, b, D, e = (case.data[k] for k in ("A", "b", "D", "e"))
+    x, problem = _as_point(outcome, case.data["n"])
+    if problem:
+        return problem
+    problem = _infeasibility(x, A, b, D, e)
+    if problem:
+        return problem
+    best = case.data["value"]
+    if objective(x) > best + OBJECTIVE_TOL * _scale(best):
+        return "the returned x is feasible but its objective value is not the minimum"
+    return None
+
+
+# --- solve_lp ----------------------------------------------------------------------
+
+
+def _lp_case(kind: str, c, A=None, b=None, D=None, e=None) -> Case:
+    reference = lp_optimum(c, A, b, D, e)
+    data = dict(c=c, A=A, b=b, D=D, e=e, n=len(c), status=reference.status, value=reference.value)
+    return Case(kind, args=(c, A, b, D, e), data=data)
+
+
+def lp_cases(seed: int) -> list[Case]:
+    """Feasible LPs of several shapes, one with a face of optima, one infeasible, one unbounded."""
+    rng = as_rng(seed)
+    lp = random_lp(n=3, m_ineq=7, rng=rng)
+    lp_eq = random_lp(n=4, m_ineq=8, m_eq=2, rng=rng)
+    face_c = rng.normal(size=4) * np.array([1.0, 1.0, 0.0, 0.0])
+    box_A, box_b = np.vstack([np.eye(4), -np.eye(4)]), np.ones(8)
+    D_only = rng.normal(size=(2, 3))
+    x0 = rng.normal(size=3)
+    bad, unbounded = infeasible_lp(n=3, rng=rng), unbounded_lp(n=3, rng=rng)
+    return [
+        _lp_case("a random LP with inequality constraints only", lp.c, lp.A, lp.b),
+        _lp_case("a random LP with inequality and equality constraints", *_lp_args(lp_eq)),
+        _lp_case("an LP over a box whose optimal points form a whole face", face_c, box_A, box_b),
+        _lp_case(
+            "an LP with equality constraints only (A and b are None)",
+            D_only.T @ rng.normal(size=2),
+            None,
+            None,
+            D_only,
+            D_only @ x0,
+        ),
+        _lp_case("an infeasible LP", bad.c, bad.A, bad.b),
+        _lp_case("an unbounded LP", unbounded.c, unbounded.A, unbounded.b),
+    ]
+
+
+def _lp_args(lp) -> tuple:
+    return (lp.c, lp.A, lp.b, lp.D, lp.e)
+
+
+def judge_lp(case: Case, outcome: Outcome) -> str | None:
+    """Judge one solve_lp outcome."""
+    c = case.data["c"]
+    return _judge_program(case, outcome, lambda x: float(c @ x))
+
+
+SOLVE_LP = Check("solve_lp", lp_cases, judge_lp)
+
+
+def check_solve_lp(solve_lp, seed: int) -> None:
+    """Hidden check of ``solve_lp(c, A=None, b=None, D=None, e=None)``."""
+    run(SOLVE_LP, solve_lp, seed)
+
+
+# --- solve_qp ----------------------------------------------------------------------
+
+
+def _qp_case(kind: str, Q, q, A=None, b=None, D=None, e=None) -> Case:
+    reference = qp_optimum(Q, q, A, b, D, e)
+    data = dict(
+        Q=Q, q=q, A=A, b=b, D=D, e=e, n=len(q), status=reference.status, value=reference.value
+    )
+    return Case(kind, args=(Q, q, A, b, D, e), data=data)
+
+
+def qp_cases(seed: int) -> list[Case]:
+    """Strictly convex and singular QPs, with and without constraints, and two error cases."""
+    rng = as_rng(seed)
+    qp = random_qp(n=4, m_ineq=5, m_eq=1, n_active=2, rng=rng)
+    free = random_qp(n=3, m_ineq=0, m_eq=0, n_active=0, rng=rng)
+    M = rng.normal(size=(4, 2))
+    singular_Q = M @ M.T
+    box_A, box_b = np.vstack([np.eye(4), -np.eye(4)]), np.ones(8)
+    null_direction = np.linalg.svd(M.T)[2][-1]
+    bad = infeasible_lp(n=3, rng=rng)
+    return [
+        _qp_case(
+            "a random strictly convex QP with inequality and equality constraints",
+            qp.Q,
+            qp.q,
+            qp.A,
+            qp.b,
+            qp.D,
+            qp.e,
+        ),
+        _qp_case("an unconstrained strictly convex QP (A, b, D, e all None)", free.Q, free.q),
+        _qp_case(
+            "a QP with a singular Q over a box",
+            singular_Q,
+            rng.normal(size=4) * 3,
+            box_A,
+            box_b,
+        ),
+        _qp_case("an infeasible QP", np.eye(3), rng.normal(size=3), bad.A, bad.b),
+        _qp_case(
+            "an unbounded QP with a singular Q and no constraints",
+            singular_Q,
+            -null_direction,
+        ),
+    ]
+
+
+def judge_qp(case: Case, outcome: Outcome) -> str | None:
+    """Judge one solve_qp outcome."""
+    Q, q = case.data["Q"], case.data["q"]
+    return _judge_program(case, outcome, lambda x: float(x @ Q @ x + q @ x))
+
+
+SOLVE_QP = Check("solve_qp", qp_cases, judge_qp)
+
+
+def check_solve_qp(solve_qp, seed: int) -> None:
+    """Hidden check of ``solve_qp(Q, q, A=None, b=None, D=None, e=None)``."""
+    run(SOLVE_QP, solve_qp, seed)
+
+
+# --- min_norm_solution -----------------------------------------------------------
+
+_QP_SIGNATURE = inspect.Signature(
+    [inspect.Parameter("Q", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    + [inspect.Parameter("q", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    + [
+        inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None)
+        for name in ("A", "b", "D", "e")
+    ]
+)
+
+
+def min_norm_cases(seed: int) -> list[Case]:
+    """Full-row-rank, square, rank-deficient and inconsistent systems."""
+    rng = as_rng(seed)
+    systems = [
+        ("a full-row-rank 3 x 6 system", random_linear_system(3, 6, rng=rng)),
+        ("a square invertible 4 x 4 system", random_linear_system(4, 4, rng=rng)),
+        ("a rank-deficient consistent 4 x 6 system", random_linear_system(4, 6, rank=2, rng=rng)),
+        (
+            "an inconsistent 4 x 3 system",
+            random_linear_system(4, 3, rank=2, consistent=False, rng=rng),
+        ),
+    ]
+    return [
+        Case(
+            kind,
+            args=(s.A, s.b),
+            data=dict(A=s.A, b=s.b, consistent=s.consistent, x=min_norm_point(s.A, s.b)),
+        )
+        for kind, s in systems
+    ]
+
+
+def _formulation_problem(call: Call, case: Case) -> str | None:
+    """Whether a recorded solve_qp call poses the minimum-norm problem of the case."""
+    arguments = bind(_QP_SIGNATURE, call)
+    if arguments is None:
+        return "calls solve_qp with arguments that do not fit solve_qp(Q, q, A, b, D, e)"
+    try:
+        reference = qp_optimum(**arguments)
+    except (TypeError, ValueError, IndexError, np.linalg.LinAlgError):
+        return "calls solve_qp with arguments of the wrong shapes"
+    if not case.data["consistent"]:
+        if reference.status != "infeasible":
+            return "passes solve_qp a problem that is feasible although A x = b has no solution"
+        return None
+    x = case.data["x"]
+    if reference.status != "optimal" or np.linalg.norm(reference.x - x) > POINT_TOL * _scale(x):
+        return "passes solve_qp a QP whose solution is not the minimum-norm solution of A x = b"
+    return None
+
+
+def judge_min_norm(case: Case, outcome: Outcome) -> str | None:
+    """Judge one min_norm_solution outcome.
+
+    The function must call the student's own ``solve_qp`` with a QP whose unique
+    solution is the minimum-norm solution, and return what ``solve_qp`` gave (or
+    let its error through). A wrong ``solve_qp`` is graded in its own cell, not here.
+    """
+    if not outcome.calls:
+        return "does not call solve_qp"
+    problems = [_formulation_problem(call, case) for call in outcome.calls]
+    good = [call for call, problem in zip(outcome.calls, problems, strict=True) if problem is None]
+    if not good:
+        return problems[-1]
+    for call in good:
+        if call.outcome.raised and outcome.error == call.outcome.error:
+            return None
+        if call.outcome.raised or outcome.raised:
+            continue
+        if np.shape(outcome.value) and np.size(outcome.value) == np.size(call.outcome.value):
+            if np.allclose(np.ravel(outcome.value), np.ravel(call.outcome.value), atol=1e-9):
+                return None
+    if outcome.raised:
+        return f"raised {outcome.describe_error()} that solve_qp did not raise"
+    x = case.data["x"]
+    if case.data["consistent"] and np.size(outcome.value) == x.size:
+        if np.linalg.norm(np.ravel(outcome.value) - x) <= POINT_TOL * _scale(x):
+            return None
+    return "does not return the solution that solve_qp found"
+
+
+MIN_NORM_SOLUTION = Check("min_norm_solution", min_norm_cases, judge_min_norm, spies=("solve_qp",))
+
+
+def check_min_norm_solution(min_norm_solution, seed: int) -> None:
+    """Hidden check of ``min_norm_solution(A, b)``; it must go through ``solve_qp``."""
+    run(MIN_NORM_SOLUTION, min_norm_solution, seed)
+
+
+CHECKS = {check.function: check for check in (SOLVE_LP, SOLVE_QP, MIN_NORM_SOLUTION)}

@@ -1,0 +1,173 @@
+"""Running the real nbgrader commands on a course directory.
+
+A :class:`Course` is a folder laid out the way nbgrader expects (``solutions/`` as
+the source directory, ``notebooks/`` as the release directory, ``submitted/``,
+``autograded/``, ``feedback/`` and the SQLite ``gradebook.db``), built from this
+repository's ``nbgrader_config.py`` and ``solutions/``. The release command, the
+demo and the tests all go through it, so they run exactly what course staff run.
+"""
+
+from __future__ import annotations
+
+import os
+import runpy
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import nbformat
+
+__all__ = [
+    "REPO_ROOT",
+    "Course",
+    "CellScore",
+    "all_assignments",
+    "present_assignments",
+    "notebook_path",
+    "topic_of",
+]
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def all_assignments() -> list[str]:
+    """The assignment ids listed in ``nbgrader_config.py``, in teaching order."""
+    config = runpy.run_path(str(REPO_ROOT / "nbgrader_config.py"), {"get_config": _Config})
+    return list(config["ASSIGNMENTS"])
+
+
+def present_assignments() -> list[str]:
+    """The listed assignments that have a solution notebook in ``solutions/``."""
+    return [a for a in all_assignments() if notebook_path(REPO_ROOT / "solutions", a).exists()]
+
+
+def notebook_path(directory: Path, assignment: str) -> Path:
+    """Where an assignment's notebook lives in a ``solutions/``-style directory."""
+    return Path(directory) / assignment / f"{assignment}.ipynb"
+
+
+def topic_of(assignment: str) -> str:
+    """The module name of an assignment: ``01_convex_optimization`` -> ``convex_optimization``."""
+    return assignment.split("_", 1)[1]
+
+
+class _Config:
+    """Stands in for traitlets' config object when ``nbgrader_config.py`` is only read."""
+
+    def __getattr__(self, name: str) -> _Config:
+        return self
+
+    def __setattr__(self, name: str, value: object) -> None:
+        pass
+
+
+@dataclass(frozen=True)
+class CellScore:
+    """One graded cell of one submission, as nbgrader's gradebook holds it."""
+
+    score: float | None
+    max_score: float
+    needs_manual_grade: bool
+
+
+class Course:
+    """A course directory on which nbgrader commands run.
+
+    Parameters
+    ----------
+    root : path
+        The course folder. :meth:`create` lays it out; an existing folder is reused.
+    """
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root).resolve()
+
+    @classmethod
+    def create(cls, root: Path, solutions: Path = REPO_ROOT / "solutions") -> Course:
+        """Lay out a course folder that uses this repository's config and solutions."""
+        root = Path(root)
+        root.mkdir(parents=True, exist_ok=True)
+        shutil.copy(REPO_ROOT / "nbgrader_config.py", root / "nbgrader_config.py")
+        link = root / "solutions"
+        if not link.exists():
+            link.symlink_to(Path(solutions).resolve(), target_is_directory=True)
+        return cls(root)
+
+    def environment(self) -> dict[str, str]:
+        """The environment of nbgrader and its kernels: this Python, gradertests importable."""
+        env = dict(os.environ)
+        bin_dir = str(Path(sys.executable).parent)
+        env["PATH"] = bin_dir + os.pathsep + env.get("PATH", "")
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
+        env["MPLBACKEND"] = "Agg"
+        return env
+
+    def nbgrader(self, *args: str) -> subprocess.CompletedProcess:
+        """Run ``nbgrader ARGS`` in the course folder; raise with its log if it fails."""
+        command = [str(Path(sys.executable).parent / "nbgrader"), *args]
+        result = subprocess.run(
+            command, cwd=self.root, env=self.environment(), capture_output=True, text=True
+        )
+        log = self.root / "nbgrader.log"
+        with log.open("a") as handle:
+            handle.write(f"$ {' '.join(args)}\n{result.stdout}{result.stderr}\n")
+        if result.returncode != 0:
+            raise RuntimeError(
+                f"nbgrader {' '.join(args)} failed with exit code {result.returncode}; "
+                f"see {log}:\n{result.stderr[-3000:]}"
+            )
+        return result
+
+    def path(self, kind: str, assignment: str, student: str | None = None) -> Path:
+        """The notebook of ``assignment`` in the folder ``kind`` of the course.
+
+        ``kind`` is ``solutions`` or ``notebooks``, or, with a ``student``,
+        ``submitted``, ``autograded`` or ``feedback`` (an HTML page).
+        """
+        base = self.root / kind if student is None else self.root / kind / student
+        suffix = ".html" if kind == "feedback" else ".ipynb"
+        return base / assignment / f"{assignment}{suffix}"
+
+    def generate_release(self, assignment: str) -> Path:
+        """``nbgrader generate_assignment``: write the release notebook; return its path."""
+        self.nbgrader("generate_assignment", assignment, "--force")
+        return self.path("notebooks", assignment)
+
+    def submit(self, student: str, assignment: str, notebook: nbformat.NotebookNode) -> Path:
+        """Place a submission where ``nbgrader autograde`` looks for it."""
+        target = self.path("submitted", assignment, student)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        nbformat.write(notebook, target)
+        (target.parent / "timestamp.txt").write_text("2026-12-01 12:00:00.000000 UTC")
+        return target
+
+    def autograde(self, assignment: str) -> None:
+        """``nbgrader autograde`` every submission of ``assignment`` into the gradebook."""
+        self.nbgrader("autograde", assignment, "--force", "--create")
+
+    def generate_feedback(self, assignment: str) -> None:
+        """``nbgrader generate_feedback``: one HTML page per graded submission."""
+        self.nbgrader("generate_feedback", assignment, "--force")
+
+    def export_grades(self, target: Path) -> Path:
+        """``nbgrader export``: the gradebook as CSV at ``target``."""
+        self.nbgrader("export", "--to", str(Path(target).resolve()))
+        return Path(target)
+
+    def scores(self, assignment: str) -> dict[str, dict[str, CellScore]]:
+        """Every student's score per graded cell of ``assignment``, from the gradebook."""
+        from nbgrader.api import Gradebook
+
+        result: dict[str, dict[str, CellScore]] = {}
+        with Gradebook(f"sqlite:///{self.root / 'gradebook.db'}") as gradebook:
+            for submission in gradebook.assignment_submissions(assignment):
+                cells = {}
+                for notebook in submission.notebooks:
+                    for grade in notebook.grades:
+                        cells[grade.name] = CellScore(
+                            grade.score, grade.max_score, bool(grade.needs_manual_grade)
+                        )
+                result[submission.student.id] = cells
+        return result

@@ -1,0 +1,221 @@
+"""The three parts of every hidden check: cases, evaluation, judgement.
+
+A :class:`Check` names the graded function, makes seeded :class:`Case` objects,
+and judges each :class:`Outcome` with a pure function of plain data. Only
+:func:`evaluate` touches the student's code: it calls the function on every case
+with its output held back, records what came out (a value or an exception) and,
+for checks that must see how a helper is used, the calls the function made to
+that helper. :func:`judge` never runs student code, so it can later run in
+another process than the student's kernel.
+
+:func:`run` ties the parts together for a hidden test cell: it prints one line on
+success, and on failure writes one sentence to stderr (which nbgrader scores as a
+failed test cell) without a traceback, expected values or grader source.
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from graspkit.checks import quiet
+
+__all__ = [
+    "Case",
+    "Call",
+    "Outcome",
+    "Check",
+    "Verdict",
+    "evaluate",
+    "judge",
+    "verdict_of",
+    "run",
+    "as_result",
+    "bind",
+]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One input to the graded function.
+
+    ``kind`` describes the input in words for failure messages ("a random feasible
+    LP with equality constraints"); ``args`` are passed to the function; ``data``
+    holds what the judge needs (a reference problem, a known property) and is
+    never shown to the student's code.
+    """
+
+    kind: str
+    args: tuple = ()
+    kwargs: dict = field(default_factory=dict)
+    data: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Call:
+    """A recorded call to a helper of the student's (for example ``solve_qp``)."""
+
+    args: tuple
+    kwargs: dict
+    outcome: Outcome
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What the graded function did on one case: returned ``value`` or raised ``error``."""
+
+    value: Any = None
+    error: str | None = None
+    message: str = ""
+    calls: tuple[Call, ...] = ()
+
+    @property
+    def raised(self) -> bool:
+        """Whether the function raised."""
+        return self.error is not None
+
+    def describe_error(self) -> str:
+        """The exception as ``Type ('message')``, shortened to one line."""
+        text = " ".join(self.message.split())
+        text = text if len(text) <= 80 else text[:77] + "..."
+        return f"{self.error} ('{text}')" if text else str(self.error)
+
+
+#: A judge returns ``None`` when the outcome is right, or the failed property in a phrase.
+Judge = Callable[[Case, Outcome], "str | None"]
+
+
+@dataclass(frozen=True)
+class Check:
+    """A hidden check of one graded function.
+
+    ``make_cases(seed)`` returns the cases; ``judge_case(case, outcome)`` returns
+    ``None`` or a short phrase naming the property that failed; ``spies`` names
+    helpers in the student's namespace whose calls are recorded during evaluation.
+    """
+
+    function: str
+    make_cases: Callable[[int], Sequence[Case]]
+    judge_case: Judge
+    spies: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The result of a check: ``passed`` and, when it failed, a one-sentence ``reason``."""
+
+    passed: bool
+    reason: str
+    cases: int
+
+
+def as_result(value: Any) -> Any:
+    """Turn a returned value into plain data: a float array when it is numeric.
+
+    Examples
+    --------
+    >>> as_result([1, 2])
+    array([1., 2.])
+    >>> as_result("text")
+    'text'
+    """
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        return value
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        return value
+    return array
+
+
+def _call(func: Callable[..., Any], args: tuple, kwargs: dict) -> Outcome:
+    """Call ``func`` on copies of the arguments and record its outcome."""
+    try:
+        value = func(*copy.deepcopy(args), **copy.deepcopy(kwargs))
+    except (Exception, SystemExit) as exc:  # the student's error is data, not a crash
+        return Outcome(error=type(exc).__name__, message=str(exc))
+    return Outcome(value=as_result(value))
+
+
+class _Spy:
+    """Wraps a helper of the student's and records every call made to it."""
+
+    def __init__(self, helper: Callable[..., Any]) -> None:
+        self.helper = helper
+        self.calls: list[Call] = []
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        record = (copy.deepcopy(args), copy.deepcopy(kwargs))
+        try:
+            value = self.helper(*args, **kwargs)
+        except Exception as exc:
+            self.calls.append(Call(*record, Outcome(error=type(exc).__name__, message=str(exc))))
+            raise
+        self.calls.append(Call(*record, Outcome(value=as_result(value))))
+        return value
+
+
+def evaluate(check: Check, func: Callable[..., Any], cases: Sequence[Case]) -> list[Outcome]:
+    """Run the student's ``func`` on every case, quietly, and record the outcomes."""
+    namespace = getattr(func, "__globals__", {})
+    originals = {name: namespace.get(name) for name in check.spies}
+    outcomes = []
+    try:
+        for case in cases:
+            spies = {name: _Spy(helper) for name, helper in originals.items() if callable(helper)}
+            namespace.update(spies)
+            with quiet():
+                outcome = _call(func, case.args, case.kwargs)
+            calls = tuple(call for spy in spies.values() for call in spy.calls)
+            outcomes.append(Outcome(outcome.value, outcome.error, outcome.message, calls))
+    finally:
+        for name, helper in originals.items():
+            if helper is not None:
+                namespace[name] = helper
+    return outcomes
+
+
+def judge(check: Check, cases: Sequence[Case], outcomes: Sequence[Outcome]) -> Verdict:
+    """Judge every outcome; the first failure gives the verdict's reason."""
+    for case, outcome in zip(cases, outcomes, strict=True):
+        with quiet():
+            problem = check.judge_case(case, outcome)
+        if problem is not None:
+            return Verdict(False, f"{check.function}: {problem}, on {case.kind}.", len(cases))
+    return Verdict(True, f"{check.function}: all {len(cases)} hidden cases passed.", len(cases))
+
+
+def verdict_of(check: Check, func: Callable[..., Any], seed: int) -> Verdict:
+    """Make the cases for ``seed``, evaluate ``func`` on them and judge the outcomes."""
+    if not callable(func):
+        return Verdict(False, f"{check.function}: is not a function.", 0)
+    with quiet():  # reference solves may print (OSQP does)
+        cases = check.make_cases(seed)
+    return judge(check, cases, evaluate(check, func, cases))
+
+
+def run(check: Check, func: Callable[..., Any], seed: int) -> None:
+    """Evaluate and judge ``func``; print the verdict as a hidden test cell should.
+
+    A failure goes to stderr as one sentence, which nbgrader scores as zero for the
+    cell; nothing is raised, so no traceback into the grader appears. Nothing is
+    returned, so the cell shows no value that nbgrader could read as partial credit.
+    """
+    verdict = verdict_of(check, func, seed)
+    print(verdict.reason, file=sys.stdout if verdict.passed else sys.stderr)
+
+
+def bind(signature: inspect.Signature, call: Call) -> dict[str, Any] | None:
+    """Bind a recorded call to ``signature``; ``None`` if it does not fit."""
+    try:
+        bound = signature.bind(*call.args, **call.kwargs)
+    except TypeError:
+        return None
+    bound.apply_defaults()
+    return dict(bound.arguments)

@@ -1,0 +1,1 @@
+"""Reference answers the judges compare against; never imported by student code."""

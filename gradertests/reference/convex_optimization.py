@@ -1,0 +1,72 @@
+"""Independent solves of LPs and QPs for the judges of assignment 01.
+
+These return the optimal *value* and status; the judges compare objective values
+and feasibility, never an argmin that need not be unique.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+
+__all__ = ["Optimum", "lp_optimum", "qp_optimum", "min_norm_point"]
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """A reference solve: cvxpy's ``status``, the optimal ``value`` and a point ``x``."""
+
+    status: str
+    value: float
+    x: np.ndarray | None
+
+
+def _constraints(x: cp.Variable, A, b, D, e) -> list:
+    constraints = []
+    if A is not None:
+        constraints.append(np.asarray(A, dtype=float) @ x <= np.asarray(b, dtype=float))
+    if D is not None:
+        constraints.append(np.asarray(D, dtype=float) @ x == np.asarray(e, dtype=float))
+    return constraints
+
+
+def _solve(objective, x: cp.Variable, constraints: list) -> Optimum:
+    problem = cp.Problem(cp.Minimize(objective), constraints)
+    try:
+        problem.solve()
+    except cp.error.SolverError:
+        return Optimum(cp.SOLVER_ERROR, float("nan"), None)
+    value = float(problem.value) if problem.value is not None else float("nan")
+    return Optimum(problem.status, value, None if x.value is None else np.array(x.value))
+
+
+def lp_optimum(c, A=None, b=None, D=None, e=None) -> Optimum:
+    """Solve ``min c^T x s.t. A x <= b, D x = e``."""
+    c = np.asarray(c, dtype=float)
+    x = cp.Variable(c.shape[0])
+    return _solve(c @ x, x, _constraints(x, A, b, D, e))
+
+
+def qp_optimum(Q, q, A=None, b=None, D=None, e=None) -> Optimum:
+    """Solve ``min x^T Q x + q^T x s.t. A x <= b, D x = e`` for a PSD ``Q``.
+
+    ``Q`` is symmetrized first; a ``Q`` that is not positive semidefinite gives the
+    status ``"not_psd"``.
+    """
+    Q = np.asarray(Q, dtype=float)
+    Q = (Q + Q.T) / 2
+    if np.min(np.linalg.eigvalsh(Q)) < -1e-9 * max(1.0, float(np.max(np.abs(Q)))):
+        return Optimum("not_psd", float("nan"), None)
+    x = cp.Variable(Q.shape[0])
+    objective = cp.quad_form(x, cp.psd_wrap(Q)) + np.asarray(q, dtype=float) @ x
+    return _solve(objective, x, _constraints(x, A, b, D, e))
+
+
+def min_norm_point(A, b) -> np.ndarray:
+    """The minimum-norm least-squares point ``pinv(A) b``.
+
+    It is the minimum-norm solution of ``A x = b`` whenever the system is consistent.
+    """
+    return np.linalg.pinv(np.asarray(A, dtype=float)) @ np.asarray(b, dtype=float)

@@ -1,0 +1,103 @@
+"""Building student submissions from the release notebook and a set of answers.
+
+A submission is the release notebook with some answer cells filled in, exactly
+what a student hands in. The answers come from the solution notebook (the
+solution regions without their markers) or from a fixture that replaces one
+answer with a wrong one. Submissions are built from the current notebooks every
+time, so fixtures never go stale when an assignment's text changes.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import nbformat
+
+__all__ = ["Submission", "solution_answers", "build_submission", "answer_namespace"]
+
+_MARKER = re.compile(r"^\s*### (BEGIN|END) SOLUTION\s*$")
+_RUBRIC = re.compile(r"^\s*---\s*$\n^\*\*Rubric", re.M)
+
+
+@dataclass(frozen=True)
+class Submission:
+    """A sample or wrong-answer submission of one assignment.
+
+    ``base`` is ``"solution"`` (every answer cell filled from the solution notebook)
+    or ``"release"`` (the blank release); ``answers`` replaces answer cells by
+    ``grade_id``; ``loses`` names the test cells that must score zero, every other
+    autograded cell must earn full marks.
+    """
+
+    student: str
+    summary: str
+    answers: Mapping[str, str] = field(default_factory=dict)
+    base: str = "solution"
+    loses: frozenset[str] = frozenset()
+
+
+def _grade_id(cell: nbformat.NotebookNode) -> str | None:
+    return cell.metadata.get("nbgrader", {}).get("grade_id")
+
+
+def _is_answer(cell: nbformat.NotebookNode) -> bool:
+    return bool(cell.metadata.get("nbgrader", {}).get("solution"))
+
+
+def solution_answers(solution: nbformat.NotebookNode) -> dict[str, str]:
+    """The answer of every solution cell: code without the markers, prose without the rubric."""
+    answers = {}
+    for cell in solution.cells:
+        if not _is_answer(cell):
+            continue
+        if cell.cell_type == "code":
+            lines = [line for line in cell.source.splitlines() if not _MARKER.match(line)]
+            answers[_grade_id(cell)] = "\n".join(lines)
+        else:
+            answers[_grade_id(cell)] = _RUBRIC.split(cell.source)[0].strip()
+    return answers
+
+
+def build_submission(
+    release: nbformat.NotebookNode,
+    solution: nbformat.NotebookNode,
+    submission: Submission,
+) -> nbformat.NotebookNode:
+    """The notebook a student with ``submission``'s answers would hand in."""
+    answers = {} if submission.base == "release" else solution_answers(solution)
+    answers.update(submission.answers)
+    unknown = set(submission.answers) - {_grade_id(c) for c in release.cells if _is_answer(c)}
+    if unknown:
+        raise ValueError(
+            f"submission {submission.student!r}: no answer cell named {sorted(unknown)}"
+        )
+    notebook = copy.deepcopy(release)
+    for cell in notebook.cells:
+        if _is_answer(cell) and _grade_id(cell) in answers:
+            cell.source = answers[_grade_id(cell)]
+    return notebook
+
+
+def answer_namespace(solution_path: Path, answers: Mapping[str, str] | None = None) -> dict:
+    """Run a notebook's locked setup code and its answers in a fresh namespace, no kernel.
+
+    Used by the unit tests of the checks: the namespace holds the graded functions as
+    a student's kernel would, with ``answers`` replacing the solution's where given.
+    """
+    solution = nbformat.read(solution_path, as_version=4)
+    sources = solution_answers(solution)
+    sources.update(answers or {})
+    namespace: dict = {"__name__": "__submission__"}
+    for cell in solution.cells:
+        meta = cell.metadata.get("nbgrader", {})
+        if cell.cell_type != "code":
+            continue
+        if meta.get("locked") and not meta.get("grade"):
+            exec(compile(cell.source, f"<{_grade_id(cell)}>", "exec"), namespace)
+        elif _is_answer(cell):
+            exec(compile(sources[_grade_id(cell)], f"<{_grade_id(cell)}>", "exec"), namespace)
+    return namespace

@@ -1,0 +1,29 @@
+"""Figures that draw what they are given: the student's own results, right or wrong.
+
+One module per kind of figure:
+
+- :mod:`graspkit.plotting.lp` -- a 2-D linear program: feasible polygon, level lines, a point.
+- :mod:`graspkit.plotting.scene` -- a 3-D grasp: the object, frames, forces and torques.
+
+Importing this package imports matplotlib.
+"""
+
+from graspkit.plotting.lp import plot_lp_2d
+from graspkit.plotting.scene import (
+    draw_box,
+    draw_force,
+    draw_frame,
+    draw_torque,
+    plot_grasp_scene,
+    set_equal_axes,
+)
+
+__all__ = [
+    "plot_lp_2d",
+    "draw_box",
+    "draw_force",
+    "draw_frame",
+    "draw_torque",
+    "plot_grasp_scene",
+    "set_equal_axes",
+]

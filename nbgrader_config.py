@@ -1,0 +1,27 @@
+"""nbgrader configuration of the graspkit course (read by every nbgrader command run here)."""
+
+c = get_config()  # noqa: F821 -- injected by nbgrader's config loader
+
+c.CourseDirectory.course_id = "graspkit"
+c.CourseDirectory.source_directory = "solutions"
+c.CourseDirectory.release_directory = "notebooks"
+c.CourseDirectory.submitted_directory = "submitted"
+c.CourseDirectory.autograded_directory = "autograded"
+c.CourseDirectory.feedback_directory = "feedback"
+# The default gradebook: SQLite, in gradebook.db at the course root.
+
+# The course's assignments, in teaching order. nbgrader itself learns of an assignment
+# when `nbgrader generate_assignment` first runs on it; the kit's commands read this list.
+ASSIGNMENTS = [
+    "01_convex_optimization",
+    "02_wrenches",
+    "03_grasp_map",
+    "04_friction_cones",
+    "05_contact_forces",
+]
+
+# cvxpy problems and the first import of cvxpy take longer than nbgrader's 30 s default
+# on a slow machine; a cell that needs more than two minutes is a runaway.
+c.Execute.timeout = 120
+# Solution regions and hidden tests use nbgrader's default markers:
+#   ### BEGIN SOLUTION / ### END SOLUTION, ### BEGIN HIDDEN TESTS / ### END HIDDEN TESTS.
