@@ -6,6 +6,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+LAB_DIR ?= notebooks
 
 .PHONY: help venv release demo test lint lab clean
 
@@ -13,7 +14,7 @@ help:
 	@echo "make demo     release the notebooks, grade the sample class, print the scores"
 	@echo "make test     the whole suite: ruff, doctests, tests/, gradertests"
 	@echo "make release  regenerate notebooks/ from solutions/ with nbgrader"
-	@echo "make lab      open JupyterLab on the student notebooks"
+	@echo "make lab      open JupyterLab on the student notebooks (LAB_DIR=solutions for staff)"
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -37,7 +38,7 @@ test: lint
 	PYTHONPATH=$(CURDIR) MPLBACKEND=Agg $(PY) -m pytest -n $(JOBS) --dist loadgroup
 
 lab: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(VENV)/bin/jupyter lab notebooks
+	PYTHONPATH=$(CURDIR) $(VENV)/bin/jupyter lab $(LAB_DIR)
 
 clean:
 	rm -rf build dist reports .pytest_cache .ruff_cache
