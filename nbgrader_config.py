@@ -25,3 +25,15 @@ ASSIGNMENTS = [
 c.Execute.timeout = 120
 # Solution regions and hidden tests use nbgrader's default markers:
 #   ### BEGIN SOLUTION / ### END SOLUTION, ### BEGIN HIDDEN TESTS / ### END HIDDEN TESTS.
+
+# A student who deletes a graded cell gains nothing: autograde puts the cell back from the
+# source (test cells with their hidden tests, answer cells empty) and grades it.
+c.OverwriteCells.add_missing_cells = True
+
+# Feedback shows each test cell's output (the one-sentence reason of a failed check) but
+# not the hidden tests' source, which nbgrader 0.9.6 otherwise copies into the page.
+c.GenerateFeedback.preprocessors = [
+    "nbgrader.preprocessors.GetGrades",
+    "nbgrader.preprocessors.ClearHiddenTests",
+    "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
+]

@@ -135,11 +135,14 @@ class Course:
         self.nbgrader("generate_assignment", assignment, "--force")
         return self.path("notebooks", assignment)
 
-    def submit(self, student: str, assignment: str, notebook: nbformat.NotebookNode) -> Path:
-        """Place a submission where ``nbgrader autograde`` looks for it."""
+    def submit(self, student: str, assignment: str, notebook: nbformat.NotebookNode | str) -> Path:
+        """Place a submission (a notebook, or raw file text) where nbgrader looks for it."""
         target = self.path("submitted", assignment, student)
         target.parent.mkdir(parents=True, exist_ok=True)
-        nbformat.write(notebook, target)
+        if isinstance(notebook, str):
+            target.write_text(notebook)
+        else:
+            nbformat.write(notebook, target)
         (target.parent / "timestamp.txt").write_text("2026-12-01 12:00:00.000000 UTC")
         return target
 

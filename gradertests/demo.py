@@ -21,7 +21,7 @@ from gradertests.submissions import build_submission
 __all__ = ["grade_class", "score_table", "main"]
 
 
-def test_cells(notebook: nbformat.NotebookNode) -> frozenset[str]:
+def graded_test_cells(notebook: nbformat.NotebookNode) -> frozenset[str]:
     """The autograded test cells of a notebook that carry points."""
     return frozenset(
         cell.metadata["nbgrader"]["grade_id"]
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> None:
         solution = nbformat.read(course.path("solutions", assignment), as_version=4)
         print(f"grading {assignment} ...", flush=True)
         scores[assignment] = grade_class(
-            course, assignment, sample_class(assignment, test_cells(solution))
+            course, assignment, sample_class(assignment, graded_test_cells(solution))
         )
     grades = course.export_grades(args.dir / "grades.csv")
     print()

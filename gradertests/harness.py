@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from gradertests.wire import decode, encode
 from graspkit.checks import quiet
 
 __all__ = [
@@ -38,6 +39,8 @@ __all__ = [
     "run",
     "as_result",
     "bind",
+    "outcome_to_wire",
+    "outcome_from_wire",
 ]
 
 
@@ -161,10 +164,16 @@ class _Spy:
         return value
 
 
-def evaluate(check: Check, func: Callable[..., Any], cases: Sequence[Case]) -> list[Outcome]:
-    """Run the student's ``func`` on every case, quietly, and record the outcomes."""
+def evaluate(
+    func: Callable[..., Any], cases: Sequence[Case], spies: Sequence[str] = ()
+) -> list[Outcome]:
+    """Run the student's ``func`` on every case, quietly, and record the outcomes.
+
+    ``spies`` name helpers in the function's global namespace whose calls are
+    recorded in each outcome. This is the only place where student code runs.
+    """
     namespace = getattr(func, "__globals__", {})
-    originals = {name: namespace.get(name) for name in check.spies}
+    originals = {name: namespace.get(name) for name in spies}
     outcomes = []
     try:
         for case in cases:
@@ -197,7 +206,7 @@ def verdict_of(check: Check, func: Callable[..., Any], seed: int) -> Verdict:
         return Verdict(False, f"{check.function}: is not a function.", 0)
     with quiet():  # reference solves may print (OSQP does)
         cases = check.make_cases(seed)
-    return judge(check, cases, evaluate(check, func, cases))
+    return judge(check, cases, evaluate(func, cases, check.spies))
 
 
 def run(check: Check, func: Callable[..., Any], seed: int) -> None:
@@ -219,3 +228,36 @@ def bind(signature: inspect.Signature, call: Call) -> dict[str, Any] | None:
         return None
     bound.apply_defaults()
     return dict(bound.arguments)
+
+
+def outcome_to_wire(outcome: Outcome) -> dict:
+    """An outcome as JSON-ready data (see :mod:`gradertests.wire`)."""
+    return {
+        "value": encode(outcome.value),
+        "error": outcome.error,
+        "message": outcome.message[:2000],
+        "calls": [
+            {
+                "args": encode(c.args),
+                "kwargs": encode(c.kwargs),
+                "outcome": outcome_to_wire(c.outcome),
+            }
+            for c in outcome.calls[:50]
+        ],
+    }
+
+
+def outcome_from_wire(data: dict) -> Outcome:
+    """Rebuild an outcome written by untrusted code: plain data only, never code."""
+    calls = []
+    for call in data.get("calls") or []:
+        args, kwargs = decode(call["args"]), decode(call["kwargs"])
+        if isinstance(args, tuple) and isinstance(kwargs, dict):
+            calls.append(Call(args, kwargs, outcome_from_wire(call["outcome"])))
+    error = data.get("error")
+    return Outcome(
+        value=decode(data.get("value")),
+        error=str(error) if error is not None else None,
+        message=str(data.get("message", "")),
+        calls=tuple(calls),
+    )

@@ -38,6 +38,15 @@ class Submission:
     answers: Mapping[str, str] = field(default_factory=dict)
     base: str = "solution"
     loses: frozenset[str] = frozenset()
+    #: Hostile submissions: any cell's source replaced (locked and test cells too),
+    #: cells deleted or duplicated, or the file's raw text; and the limits the grade
+    #: record must report. Their scores under plain nbgrader may differ (it can be fooled).
+    cells: Mapping[str, str] = field(default_factory=dict)
+    delete: tuple[str, ...] = ()
+    duplicate: tuple[str, ...] = ()
+    raw: str | None = None
+    limits: frozenset[str] = frozenset()
+    hostile: bool = False
 
 
 def _grade_id(cell: nbformat.NotebookNode) -> str | None:
@@ -66,11 +75,15 @@ def build_submission(
     release: nbformat.NotebookNode,
     solution: nbformat.NotebookNode,
     submission: Submission,
-) -> nbformat.NotebookNode:
-    """The notebook a student with ``submission``'s answers would hand in."""
+) -> nbformat.NotebookNode | str:
+    """The notebook a student with ``submission``'s answers would hand in (or its raw text)."""
+    if submission.raw is not None:
+        return submission.raw
     answers = {} if submission.base == "release" else solution_answers(solution)
     answers.update(submission.answers)
     unknown = set(submission.answers) - {_grade_id(c) for c in release.cells if _is_answer(c)}
+    named = set(submission.cells) | set(submission.delete) | set(submission.duplicate)
+    unknown |= named - {_grade_id(c) for c in release.cells}
     if unknown:
         raise ValueError(
             f"submission {submission.student!r}: no answer cell named {sorted(unknown)}"
@@ -79,6 +92,15 @@ def build_submission(
     for cell in notebook.cells:
         if _is_answer(cell) and _grade_id(cell) in answers:
             cell.source = answers[_grade_id(cell)]
+        if _grade_id(cell) in submission.cells:
+            cell.source = submission.cells[_grade_id(cell)]
+    cells = []
+    for cell in notebook.cells:
+        if _grade_id(cell) not in submission.delete:
+            cells.append(cell)
+        if _grade_id(cell) in submission.duplicate:
+            cells.append(copy.deepcopy(cell))
+    notebook.cells = cells
     return notebook
 
 

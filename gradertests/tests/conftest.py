@@ -15,7 +15,7 @@ import nbformat
 import pytest
 
 from gradertests.course import REPO_ROOT, CellScore, Course, present_assignments
-from gradertests.demo import grade_class, test_cells
+from gradertests.demo import grade_class, graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.submissions import Submission
 
@@ -42,7 +42,7 @@ def assignment_params():
 def _graded(assignment: str, root: Path) -> GradedClass:
     course = Course.create(root / assignment)
     solution = nbformat.read(REPO_ROOT / "solutions" / assignment / f"{assignment}.ipynb", 4)
-    cells = test_cells(solution)
+    cells = graded_test_cells(solution)
     submissions = class_of(assignment, cells)
     scores = grade_class(course, assignment, submissions)
     return GradedClass(assignment, course, {s.student: s for s in submissions}, scores, cells)

@@ -103,10 +103,11 @@ def test_feedback_gives_reasons_and_export_lists_every_student(assignment, grade
             if cell.metadata.get("nbgrader", {}).get("grade_id") in submission.loses:
                 if output.output_type == "stream" and output.name == "stderr":
                     reason = output.text.strip()
-                    assert reason.count(".") == 1 and reason.endswith("."), reason
+                    assert "\n" not in reason and reason.endswith("."), reason
                     assert html.escape(reason, quote=False) in page, (
                         f"{student}: no reason in feedback"
                     )
+        assert "HIDDEN TESTS" not in page and "gradertests" not in page, "hidden tests leak"
     csv = graded.course.export_grades(tmp_path / "grades.csv").read_text()
     for student in graded.submissions:
         assert f",{student}," in csv

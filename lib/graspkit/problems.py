@@ -71,7 +71,7 @@ def as_rng(rng: np.random.Generator | int | None) -> np.random.Generator:
 
     Examples
     --------
-    >>> as_rng(0).integers(10) == as_rng(0).integers(10)
+    >>> bool(as_rng(0).integers(10) == as_rng(0).integers(10))
     True
     """
     if isinstance(rng, np.random.Generator):

@@ -1,0 +1,400 @@
+"""Hidden checks of 05_contact_forces: min_norm_contact_forces, is_force_closure, the theorem.
+
+A hidden test cell calls one ``check_*`` function with the student's function and a
+seed. The cases are seeded soft-finger grasps of the cube ``|x|, |y|, |z| <= 1``.
+
+- ``min_norm_contact_forces`` is judged by properties of the returned forces: they
+  balance the wrench (``G f = -w``), every contact's block lies in its pyramid (found by
+  non-negative least squares), and ``|f|^2`` is no larger than an independent solve's
+  optimal value; where no forces exist, a ``ValueError``. Random cases are kept only when
+  they are well conditioned: a clear force-closure margin, forces of order one, and
+  cvxpy's default QP solver converging on them (so that no correct answer is failed for
+  a solver's iteration limit).
+- ``is_force_closure`` is judged only on grasps whose verdict is clear: a closure margin
+  of at least 1e-2 with full rank, a separating margin of at least 1e-2, or a grasp map
+  that is exactly rank-deficient.
+- ``two_soft_finger_force_closure`` is judged on contact pairs whose angles between the
+  line and the normals are at least 0.02 rad away from ``atan(mu)``.
+"""
+
+from __future__ import annotations
+
+import cvxpy as cp
+import numpy as np
+
+from gradertests.friction_cones import as_verdict
+from gradertests.harness import Case, Check, Outcome, run
+from gradertests.reference.contact_forces import (
+    closure_margin,
+    grasp_map,
+    line_angles,
+    min_norm_optimum,
+    primitive_wrenches,
+    pyramid_residual,
+    separation_margin,
+    two_finger_closure,
+)
+from gradertests.reference.friction_cones import soft_finger_edges
+from graspkit.contacts import contact_frame, random_box_contact_frame, random_unit_vector
+from graspkit.problems import as_rng
+from graspkit.shapes import Box
+from graspkit.spatial import rotation_about
+
+__all__ = [
+    "check_min_norm_contact_forces",
+    "check_is_force_closure",
+    "check_two_soft_finger_force_closure",
+    "CHECKS",
+]
+
+CUBE = Box.cube(1.0)
+BALANCE_TOL = 1e-5
+PYRAMID_TOL = 1e-3
+OBJECTIVE_RTOL = 1e-3
+CLEAR_MARGIN = 1e-2
+ANGLE_MARGIN = 0.02
+_ATTEMPTS = 500
+
+
+def _face_frame(face: str, uv=(0.0, 0.0), spin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    R, p = contact_frame(CUBE.surface_point(face, uv), CUBE.inward_normal(face))
+    return R @ rotation_about("z", spin), p
+
+
+def _random_grasp(rng, k: int) -> np.ndarray:
+    return grasp_map([random_box_contact_frame(CUBE, rng) for _ in range(k)])
+
+
+def _cone_parameters(rng) -> tuple[float, float, int]:
+    return rng.uniform(0.35, 1.0), rng.uniform(0.05, 0.3), int(rng.choice([4, 5, 6, 8]))
+
+
+def _clear_closure(G: np.ndarray, mu: float, gamma: float, n: int) -> bool | None:
+    """True or False when the grasp is clearly (not) in force closure, None when unclear."""
+    W = primitive_wrenches(G, mu, gamma, n)
+    singular = np.linalg.svd(G, compute_uv=False)
+    if singular[-1] < 1e-10 * singular[0]:
+        return False  # rank-deficient: no force closure, whatever the cones
+    if singular[-1] >= 1e-3 * singular[0] and closure_margin(W) >= CLEAR_MARGIN:
+        return True
+    if separation_margin(W) >= CLEAR_MARGIN:
+        return False
+    return None
+
+
+# --- min_norm_contact_forces -------------------------------------------------------
+
+
+def _force_case(kind: str, G, w, mu, gamma, n) -> Case:
+    optimum = min_norm_optimum(G, w, mu, gamma, n)
+    data = dict(G=G, w=w, mu=mu, gamma=gamma, n=n, status=optimum.status, value=optimum.value)
+    return Case(kind, args=(G, w, mu, gamma, n), data=data)
+
+
+def _default_solver_converges(G, w, mu: float, gamma: float, n: int) -> bool:
+    """Whether cvxpy's default QP solver reaches 'optimal' on the two usual formulations.
+
+    Over ``(f, alpha)`` and over ``alpha`` alone. A case where it stops early (a rare
+    iteration limit of OSQP) would fail a correct answer that lets cvxpy choose, so such
+    cases are not used.
+    """
+    k = G.shape[1] // 4
+    edges = soft_finger_edges(mu, gamma, n)
+    f, alpha = cp.Variable(4 * k), cp.Variable((edges.shape[1], k))
+    coupled = [f[4 * i : 4 * i + 4] == edges @ alpha[:, i] for i in range(k)]
+    with_f = cp.Problem(cp.Minimize(cp.sum_squares(f)), [G @ f == -w, alpha >= 0, *coupled])
+    stacked = cp.hstack([edges @ alpha[:, i] for i in range(k)])
+    weights_only = cp.Problem(cp.Minimize(cp.sum_squares(stacked)), [G @ stacked == -w, alpha >= 0])
+    for problem in (with_f, weights_only):
+        try:
+            problem.solve()
+        except cp.error.SolverError:
+            return False
+        if problem.status != cp.OPTIMAL:
+            return False
+    return True
+
+
+def _benign_random_cases(rng, count: int) -> list[Case]:
+    """Random three-finger force-closure grasps and wrenches, scaled so that |f| = 2."""
+    cases = []
+    for _ in range(_ATTEMPTS):
+        G = _random_grasp(rng, 3)
+        mu, gamma, n = _cone_parameters(rng)
+        if closure_margin(primitive_wrenches(G, mu, gamma, n)) < 0.05:
+            continue
+        w = rng.normal(size=6)
+        optimum = min_norm_optimum(G, w, mu, gamma, n)
+        if optimum.status != "optimal" or np.sqrt(optimum.value) > 10 * np.linalg.norm(w):
+            continue
+        w = w * 2.0 / np.sqrt(optimum.value)
+        if not _default_solver_converges(G, w, mu, gamma, n):
+            continue
+        kind = "a random three-finger force-closure grasp resisting a random wrench"
+        cases.append(_force_case(kind, G, w, mu, gamma, n))
+        if len(cases) == count:
+            return cases
+    raise RuntimeError("could not make enough well-conditioned random grasps")
+
+
+def force_cases(seed: int) -> list[Case]:
+    """The weight example, a torque about the finger line, random grasps, two impossible ones."""
+    rng = as_rng(seed)
+    mu, gamma = rng.uniform(0.4, 0.9), rng.uniform(0.05, 0.3)
+    weight = rng.uniform(1.0, 3.0)
+    holding = grasp_map([_face_frame("+y"), _face_frame("-y")])
+    across = grasp_map([_face_frame("+x", spin=rng.uniform(0, 6)), _face_frame("-x")])
+    torque = np.r_[0.0, 0.0, 0.0, rng.uniform(0.2, 0.5), 0.0, 0.0]
+    below = grasp_map([_face_frame("-z", uv) for uv in ((0.5, 0.0), (-0.4, 0.5), (0.0, -0.6))])
+    lift = np.r_[rng.normal(size=2) * 0.2, rng.uniform(0.5, 2.0), rng.normal(size=3) * 0.2]
+    single = grasp_map([_face_frame("-z")])
+    sideways = np.r_[rng.uniform(0.5, 1.0), 0.0, 0.0, 0.0, 0.0, 0.0]
+    cases = [
+        _force_case(
+            "two fingers on opposite faces holding the cube against its weight",
+            holding,
+            np.r_[0.0, 0.0, -weight, 0.0, 0.0, 0.0],
+            mu,
+            gamma,
+            8,
+        ),
+        _force_case(
+            "two fingers holding the cube against its weight, a six-edge pyramid",
+            holding,
+            np.r_[0.0, 0.0, -weight, 0.0, 0.0, 0.0],
+            mu,
+            gamma,
+            6,
+        ),
+        _force_case(
+            "two fingers resisting a torque about the line between them",
+            across,
+            torque,
+            mu,
+            gamma,
+            int(rng.choice([4, 6])),
+        ),
+    ]
+    cases += _benign_random_cases(rng, 3)
+    cases += [
+        _force_case(
+            "fingers only under the cube and a wrench that lifts it (no forces can balance it)",
+            below,
+            lift,
+            mu,
+            gamma,
+            6,
+        ),
+        _force_case(
+            "one finger under the cube and a sideways push (no forces can balance it)",
+            single,
+            sideways,
+            mu,
+            gamma,
+            4,
+        ),
+    ]
+    return cases
+
+
+def judge_forces(case: Case, outcome: Outcome) -> str | None:
+    """Judge one min_norm_contact_forces outcome: balance, pyramids, least |f|^2, or the error."""
+    data = case.data
+    if data["status"] != "optimal":
+        if not outcome.raised:
+            return "returned forces where no forces in the pyramids balance the wrench"
+        if outcome.error not in {"ValueError", "SolveError"}:
+            return f"raised {outcome.error} instead of ValueError when no forces exist"
+        return None
+    size = data["G"].shape[1]
+    if outcome.raised:
+        return f"raised {outcome.describe_error()} where balancing forces exist"
+    f = outcome.value
+    if not isinstance(f, np.ndarray) or f.shape != (size,):
+        shape = getattr(f, "shape", type(f).__name__)
+        return f"should return an array of shape ({size},), got {shape}"
+    if not np.all(np.isfinite(f)):
+        return "returned forces holding NaN or infinity"
+    w = data["w"]
+    if np.linalg.norm(data["G"] @ f + w) > BALANCE_TOL * (1 + np.linalg.norm(w)):
+        return "the forces do not balance the wrench (G f should be -w)"
+    for i in range(size // 4):
+        block = f[4 * i : 4 * i + 4]
+        residual = pyramid_residual(block, data["mu"], data["gamma"], data["n"])
+        if residual > PYRAMID_TOL * (1 + np.linalg.norm(block)):
+            return "a contact's force is outside its friction pyramid"
+    if f @ f > data["value"] * (1 + OBJECTIVE_RTOL) + 1e-6:
+        return "the forces balance the wrench inside the pyramids, but |f|^2 is not the smallest"
+    return None
+
+
+MIN_NORM_CONTACT_FORCES = Check("min_norm_contact_forces", force_cases, judge_forces)
+
+
+def check_min_norm_contact_forces(min_norm_contact_forces, seed: int) -> None:
+    """Hidden check of ``min_norm_contact_forces(G, w, mu, gamma, n)``."""
+    run(MIN_NORM_CONTACT_FORCES, min_norm_contact_forces, seed)
+
+
+# --- is_force_closure --------------------------------------------------------------
+
+
+def _closure_case(kind: str, G, mu, gamma, n, expected: bool) -> Case:
+    return Case(kind, args=(G, mu, gamma, n), data={"expected": expected})
+
+
+def closure_cases(seed: int) -> list[Case]:
+    """Clear force-closure verdicts: fixed grasps, exactly rank-deficient ones, random ones."""
+    rng = as_rng(seed)
+    mu, gamma, n = _cone_parameters(rng)
+    plate = rng.uniform(-0.5, 0.5, 3) * np.array([1.0, 1.0, 0.0])
+    pinch = grasp_map([(np.eye(3), plate), (np.diag([1.0, -1.0, -1.0]), plate)])
+    triple = rng.uniform(-0.5, 0.5, 3)
+    spins = rng.uniform(0, 2 * np.pi, 3)
+    pinch3 = grasp_map(
+        [
+            (R @ rotation_about("z", s), triple)
+            for R, s in zip(
+                [np.eye(3), np.diag([1.0, -1.0, -1.0]), rotation_about("x", np.pi / 2)],
+                spins,
+                strict=True,
+            )
+        ]
+    )
+    below = grasp_map(
+        [_face_frame("-z", uv, rng.uniform(0, 6)) for uv in ((0.5, 0.0), (-0.4, 0.5), (0.0, -0.6))]
+    )
+    across = grasp_map([_face_frame("+x", spin=rng.uniform(0, 6)), _face_frame("-x")])
+    cases = [
+        _closure_case("two fingers straight across the cube", across, mu, gamma, n, True),
+        _closure_case("three fingers under the cube", below, mu, gamma, n, False),
+        _closure_case(
+            "a rank-deficient grasp map (a thin plate pinched at one point)",
+            pinch, mu, gamma, n, False,
+        ),
+        _closure_case(
+            "a rank-deficient grasp map (three fingers pressing at one point)",
+            pinch3, mu, gamma, n, False,
+        ),
+    ]  # fmt: skip
+    wanted = {True: 3, False: 2}
+    for _ in range(_ATTEMPTS):
+        k = int(rng.integers(2, 5))
+        G = _random_grasp(rng, k)
+        mu, gamma, n = _cone_parameters(rng)
+        verdict = _clear_closure(G, mu, gamma, n)
+        if verdict is None or wanted[verdict] == 0:
+            continue
+        wanted[verdict] -= 1
+        kind = f"a random {k}-finger grasp of the cube"
+        cases.append(_closure_case(kind, G, mu, gamma, n, verdict))
+        if not any(wanted.values()):
+            return cases
+    raise RuntimeError("could not make enough clear random grasps")
+
+
+def judge_closure(case: Case, outcome: Outcome) -> str | None:
+    """Judge one is_force_closure outcome on a grasp whose verdict is clear."""
+    if outcome.raised:
+        return f"raised {outcome.describe_error()}"
+    verdict = as_verdict(outcome.value)
+    if verdict is None:
+        return f"should return True or False, got {type(outcome.value).__name__}"
+    if verdict != case.data["expected"]:
+        return "says force closure where there is none" if verdict else "misses force closure"
+    return None
+
+
+IS_FORCE_CLOSURE = Check("is_force_closure", closure_cases, judge_closure)
+
+
+def check_is_force_closure(is_force_closure, seed: int) -> None:
+    """Hidden check of ``is_force_closure(G, mu, gamma, n)``."""
+    run(IS_FORCE_CLOSURE, is_force_closure, seed)
+
+
+# --- two_soft_finger_force_closure -------------------------------------------------
+
+
+def _tilted(direction: np.ndarray, angle: float, rng) -> np.ndarray:
+    """A unit vector at ``angle`` from ``direction``, turned about a random perpendicular axis."""
+    axis = np.cross(direction, random_unit_vector(rng))
+    axis /= np.linalg.norm(axis)
+    return np.cos(angle) * direction + np.sin(angle) * np.cross(axis, direction)
+
+
+def _pair_case(kind: str, p1, z1, p2, z2, mu: float) -> Case:
+    p1, z1, p2, z2 = (np.asarray(v, dtype=float) for v in (p1, z1, p2, z2))
+    angles = line_angles(p1, z1, p2, z2)
+    if min(abs(a - np.arctan(mu)) for a in angles) < ANGLE_MARGIN:
+        raise RuntimeError(f"a two-finger case too close to the cone boundary: {kind}")
+    expected = two_finger_closure(p1, z1, p2, z2, mu)
+    return Case(kind, args=(p1, z1, p2, z2, mu), data={"expected": expected})
+
+
+def pair_cases(seed: int) -> list[Case]:
+    """Fixed pairs that separate common mistakes, then random pairs with clear verdicts."""
+    rng = as_rng(seed)
+    mu = rng.uniform(0.3, 1.0)
+    cone = np.arctan(mu)
+    x = np.array([1.0, 0.0, 0.0])
+    offset = 2 * np.tan(cone + rng.uniform(0.1, 0.3))
+    tilt = rng.uniform(0.6, 0.8) * cone
+    tilted_1 = np.array([np.cos(tilt), np.sin(tilt), 0.0])  # 2 tilt between the normals
+    tilted_2 = np.array([-np.cos(tilt), np.sin(tilt), 0.0])
+    cases = [
+        _pair_case("two fingers straight across the cube", -x, x, x, -x, mu),
+        _pair_case(
+            "a pair with opposite normals but the fingers offset beyond the friction angle",
+            -x, x, [1.0, offset, 0.0], -x, mu,
+        ),
+        _pair_case(
+            "a pair with normals tilted apart (not opposite), the segment inside both cones",
+            -x, tilted_1, x, tilted_2, mu,
+        ),
+        _pair_case(
+            "a pair where one finger's normal points away from the other finger",
+            -x, -x, x, -x, mu,
+        ),
+    ]  # fmt: skip
+    patterns = [(True, True), (True, True), (True, False), (False, True), (False, False)]
+    for inside1, inside2 in patterns:
+        p1 = rng.uniform(-1, 1, 3)
+        line = random_unit_vector(rng)
+        p2 = p1 + rng.uniform(0.5, 2.0) * line
+
+        def angle(inside):
+            if inside:
+                return rng.uniform(0.0, cone - 2 * ANGLE_MARGIN)
+            return rng.uniform(cone + 2 * ANGLE_MARGIN, np.pi - 2 * ANGLE_MARGIN)
+
+        z1 = _tilted(line, angle(inside1), rng)
+        z2 = _tilted(-line, angle(inside2), rng)
+        cases.append(_pair_case("a random pair of contacts", p1, z1, p2, z2, mu))
+    return cases
+
+
+def judge_pair(case: Case, outcome: Outcome) -> str | None:
+    """Judge one two_soft_finger_force_closure outcome on a pair with a clear verdict."""
+    if outcome.raised:
+        return f"raised {outcome.describe_error()}"
+    verdict = as_verdict(outcome.value)
+    if verdict is None:
+        return f"should return True or False, got {type(outcome.value).__name__}"
+    if verdict != case.data["expected"]:
+        return "says force closure where there is none" if verdict else "misses force closure"
+    return None
+
+
+TWO_SOFT_FINGER_FORCE_CLOSURE = Check("two_soft_finger_force_closure", pair_cases, judge_pair)
+
+
+def check_two_soft_finger_force_closure(two_soft_finger_force_closure, seed: int) -> None:
+    """Hidden check of ``two_soft_finger_force_closure(p1, z1, p2, z2, mu)``."""
+    run(TWO_SOFT_FINGER_FORCE_CLOSURE, two_soft_finger_force_closure, seed)
+
+
+CHECKS = {
+    check.function: check
+    for check in (MIN_NORM_CONTACT_FORCES, IS_FORCE_CLOSURE, TWO_SOFT_FINGER_FORCE_CLOSURE)
+}

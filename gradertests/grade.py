@@ -1,0 +1,718 @@
+"""``make grade``: grade a whole class, in parallel, into nbgrader's gradebook.
+
+    python -m gradertests.grade [--course DIR] [--jobs N] [--force] [ASSIGNMENT ...]
+
+Every submission in ``submitted/<student>/<assignment>/`` goes through the steps of
+``nbgrader autograde``, with nbgrader's own preprocessors wherever they exist:
+
+1. *sanitize* (here, in the grading process): ``ClearOutput``, ``DeduplicateIds``,
+   ``OverwriteKernelspec``, ``OverwriteCells`` (locked and test cells come back from
+   the gradebook, that is from ``solutions/``; deleted ones are put back) and
+   ``CheckCellMetadata``;
+2. *execute* (in a forked child of the warm :mod:`gradertests.sandbox` zygote, several
+   at once): code cells run in an in-process IPython shell; a hidden test cell only
+   calls the student's function on the check's cases;
+3. *judge* (here): each hidden cell's outcomes are judged by the check's pure judge,
+   and its output is the pass line or the one-sentence reason on stderr, exactly what
+   the in-kernel check prints under plain ``nbgrader autograde``;
+4. *record* (here): ``LimitOutput``, ``SaveAutoGrades`` and ``AssignLatePenalties``
+   write the scores into the SQLite gradebook, and the autograded notebook is saved
+   where the formgrader and ``nbgrader generate_feedback`` expect it.
+
+A submission whose autograded notebook and grade record match its current content
+is not graded again, so a run stopped half way is finished by running it again;
+``--force`` grades everything. Nothing under ``submitted/`` is written. The exit
+status is non-zero only for failures of the grader itself; a broken submission is a
+graded submission with zeros and a reason. At the end: feedback pages
+(``nbgrader generate_feedback``), ``grades.csv`` (``nbgrader export``) and the class
+report ``reports/<assignment>.html``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import hashlib
+import importlib
+import json
+import os
+import re
+import secrets
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections import deque
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import nbformat
+
+from gradertests.course import REPO_ROOT, Course, present_assignments, topic_of
+from gradertests.harness import Check, Verdict, judge, outcome_from_wire
+from gradertests.sandbox import LineReader
+from gradertests.wire import encode
+
+__all__ = ["Limits", "grade", "main"]
+
+HIDDEN_CALL = re.compile(
+    r"from gradertests\.(\w+) import check_(\w+)\s+check_\2\((\w+), seed=(\d+)\)\s*$"
+)
+HIDDEN_REGION = re.compile(r"### BEGIN HIDDEN TESTS\n(.*?)### END HIDDEN TESTS\n?", re.S)
+RECORD = "graspkit-grade.json"
+MAX_RESTARTS = 3
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What one notebook may use. Times in seconds, sizes in MiB or KiB."""
+
+    cell_seconds: float = 60.0
+    notebook_seconds: float = 300.0
+    memory_mb: int = 2048
+    file_mb: int = 64
+    output_kb_per_cell: int = 256
+    output_kb_per_notebook: int = 2048
+
+
+@dataclass
+class HiddenCell:
+    """A thin hidden test cell: which check, on which function, with which seed."""
+
+    index: int
+    grade_id: str
+    check: Check
+    function: str
+    cases: list
+
+
+@dataclass
+class Job:
+    """One submission on its way through the sandbox."""
+
+    student: str
+    assignment: str
+    notebook: nbformat.NotebookNode
+    resources: dict
+    fingerprint: str
+    hidden: dict[int, HiddenCell]
+    skip: dict[int, str] = field(default_factory=dict)
+    results: dict[int, dict] = field(default_factory=dict)
+    protections: list[str] = field(default_factory=list)
+    restarts: int = 0
+    stopped: str | None = None
+    grader_error: str = ""
+
+
+# --- preparing a submission -----------------------------------------------------------
+
+
+def _preprocessors(config, names: list[str]) -> list:
+    """Instantiate nbgrader's preprocessors by name (or the kit's own, if it has one)."""
+    import nbgrader.preprocessors as nbgrader_preprocessors
+
+    from gradertests import preprocessors as own
+
+    classes = [getattr(own, name, None) or getattr(nbgrader_preprocessors, name) for name in names]
+    return [cls(config=config) for cls in classes]
+
+
+SANITIZE = [
+    "ClearOutput",
+    "DeduplicateIds",
+    "DropEmptyNbgraderMetadata",
+    "OverwriteKernelspec",
+    "OverwriteCells",
+    "CheckCellMetadata",
+]
+RECORDERS = [
+    "IgnorePattern",
+    "LimitOutput",
+    "SaveAutoGrades",
+    "AssignLatePenalties",
+    "CheckCellMetadata",
+]
+
+
+def _fingerprint(*parts: bytes) -> str:
+    digest = hashlib.sha256()
+    for part in parts:
+        digest.update(hashlib.sha256(part).digest())
+    return digest.hexdigest()
+
+
+def _grader_sources(topic: str) -> bytes:
+    files = [REPO_ROOT / "gradertests" / f"{topic}.py", REPO_ROOT / "gradertests" / "harness.py"]
+    return b"".join(path.read_bytes() for path in files if path.exists())
+
+
+def _hidden_cells(notebook: nbformat.NotebookNode) -> dict[int, HiddenCell]:
+    """Find the thin hidden test cells and build their cases (with reference data, kept here)."""
+    hidden = {}
+    for index, cell in enumerate(notebook.cells):
+        meta = cell.metadata.get("nbgrader", {})
+        region = HIDDEN_REGION.search(cell.source) if cell.cell_type == "code" else None
+        if not region:
+            continue
+        match = HIDDEN_CALL.search(region.group(1).strip())
+        if not match or not meta.get("grade"):
+            raise RuntimeError(
+                f"hidden tests of cell {meta.get('grade_id', index)!r} are not of the thin form "
+                "'from gradertests.<topic> import check_<f>' + 'check_<f>(<f>, seed=N)'"
+            )
+        topic, function, argument, seed = match.groups()
+        check, cases = _check_and_cases(topic, function, int(seed))
+        hidden[index] = HiddenCell(index, meta["grade_id"], check, argument, cases)
+    return hidden
+
+
+@functools.cache
+def _check_and_cases(topic: str, function: str, seed: int) -> tuple[Check, list]:
+    """A check and its cases; the same for every student, so made once per run."""
+    from graspkit.checks import quiet
+
+    check = importlib.import_module(f"gradertests.{topic}").CHECKS[function]
+    with quiet():
+        return check, list(check.make_cases(seed))
+
+
+def _job_cells(job: Job) -> list[dict]:
+    cells = []
+    for index, cell in enumerate(job.notebook.cells):
+        if cell.cell_type != "code":
+            continue
+        if index in job.hidden:
+            hidden = job.hidden[index]
+            cells.append(
+                {
+                    "index": index,
+                    "kind": "hidden",
+                    "source": HIDDEN_REGION.sub("", cell.source),
+                    "function": hidden.function,
+                    "spies": list(hidden.check.spies),
+                    "cases": [
+                        {"args": encode(c.args), "kwargs": encode(c.kwargs)} for c in hidden.cases
+                    ],
+                }
+            )
+        else:
+            cells.append({"index": index, "kind": "code", "source": cell.source})
+    return cells
+
+
+# --- the sandbox pool -------------------------------------------------------------------
+
+
+class SandboxPool:
+    """The warm zygote process, and the children it forks for us."""
+
+    def __init__(self) -> None:
+        env = dict(os.environ)
+        env.update(
+            PYTHONPATH=str(REPO_ROOT),
+            MPLBACKEND="Agg",
+            OPENBLAS_NUM_THREADS="1",
+            OMP_NUM_THREADS="1",
+            MKL_NUM_THREADS="1",
+        )
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "gradertests.sandbox"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            bufsize=1,
+            env=env,
+        )
+        self.reader = LineReader(self.process.stdout.fileno())
+        if not self.reader.lines(timeout=300):
+            raise RuntimeError("the sandbox zygote did not start (see its stderr above)")
+
+    def submit(self, job: dict) -> None:
+        self.process.stdin.write(json.dumps(job) + "\n")
+        self.process.stdin.flush()
+
+    def events(self, timeout: float) -> list[dict]:
+        events = [json.loads(line) for line in self.reader.lines(timeout)]
+        if self.reader.closed:
+            raise RuntimeError("the sandbox zygote exited unexpectedly")
+        return events
+
+    def close(self) -> None:
+        self.process.stdin.close()
+        self.process.wait(timeout=60)
+
+
+def _kill(pid: int) -> None:
+    for target in (lambda: os.killpg(pid, signal.SIGKILL), lambda: os.kill(pid, signal.SIGKILL)):
+        try:
+            target()
+            return
+        except (ProcessLookupError, PermissionError):
+            continue
+
+
+@dataclass
+class _Attempt:
+    job: Job
+    results: Path
+    started: float
+    pid: int | None = None
+    offset: int = 0
+    cell: int | None = None
+    cell_started: float = 0.0
+
+
+def _read_events(attempt: _Attempt) -> list[dict]:
+    events = []
+    with attempt.results.open() as handle:
+        handle.seek(attempt.offset)
+        for line in handle:
+            if not line.endswith("\n"):
+                break
+            attempt.offset += len(line.encode())
+            events.append(json.loads(line))
+    return events
+
+
+def _absorb(attempt: _Attempt, events: list[dict]) -> bool:
+    """Take a child's events into its job; return whether the child reached the end."""
+    finished = False
+    for event in events:
+        kind = event.get("event")
+        if kind == "ready":
+            attempt.job.protections = event.get("protections", [])
+        elif kind == "start":
+            attempt.cell, attempt.cell_started = event["cell"], time.monotonic()
+        elif kind == "cell":
+            attempt.job.results[event["cell"]] = event
+            attempt.cell = None
+        elif kind in {"end", "failed"}:
+            finished = kind == "end"
+            if kind == "failed":
+                attempt.job.stopped = "the grader could not run this notebook"
+                attempt.job.grader_error = event.get("error", "")
+    return finished
+
+
+# --- judging and recording -------------------------------------------------------------
+
+
+def _stream(name: str, text: str) -> dict:
+    return nbformat.v4.new_output("stream", name=name, text=text + "\n")
+
+
+LIMIT_REASONS = {
+    "time": "ran past the time limit",
+    "memory": "ran out of memory (hit the memory limit)",
+    "output": "printed more than the output limit",
+}
+
+
+def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) -> tuple[list, str]:
+    """The outputs of a hidden test cell, and its one-sentence reason."""
+    name = hidden.check.function
+    if limit:
+        verdict = Verdict(False, f"{name}: {LIMIT_REASONS[limit]} while being tested.", 0)
+    elif result is None:
+        verdict = Verdict(False, f"{name}: could not be tested.", 0)
+    elif "missing" in result:
+        verdict = Verdict(
+            False, f"{name}: is not defined (was the function renamed or its cell deleted?).", 0
+        )
+    elif "crashed" in result:
+        verdict = Verdict(False, f"{name}: stopped the tests by raising {result['crashed']}.", 0)
+    else:
+        try:
+            outcomes = [outcome_from_wire(o) for o in result["outcomes"]]
+            verdict = judge(hidden.check, hidden.cases, outcomes)
+        except (ValueError, TypeError, KeyError):
+            verdict = Verdict(False, f"{name}: returned results that could not be read.", 0)
+    stream = "stdout" if verdict.passed else "stderr"
+    return [_stream(stream, verdict.reason)], ("" if verdict.passed else verdict.reason)
+
+
+def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
+    """Put every cell's outputs into the notebook; return reasons and limits per graded cell."""
+    reasons, limits, count = {}, {}, 0
+    for index, cell in enumerate(job.notebook.cells):
+        if cell.cell_type != "code":
+            continue
+        count += 1
+        grade_id = cell.metadata.get("nbgrader", {}).get("grade_id", f"cell {index}")
+        result = job.results.get(index)
+        if result is None:
+            reason = job.skip.get(index) or job.stopped or "not run"
+            text = f"{grade_id}: not graded: {reason}."
+            cell.outputs = [_stream("stderr", text)]
+            reasons[grade_id], limits[grade_id] = text, "crash" if index in job.skip else "stopped"
+            continue
+        cell.outputs = [nbformat.from_dict(o) for o in result["outputs"]]
+        cell.execution_count = count
+        if result.get("limit"):
+            limits[grade_id] = result["limit"]
+        if index in job.hidden:
+            outputs, reason = _hidden_outputs(
+                job.hidden[index], result.get("hidden"), result.get("limit")
+            )
+            cell.outputs.extend(outputs)
+            if reason:
+                reasons[grade_id] = reason
+    return reasons, limits
+
+
+def _record(course: Course, job: Job, recorders: list) -> dict:
+    """Save the grades with nbgrader, write the autograded notebook and the grade record."""
+    reasons, limits = _fill_outputs(job)
+    notebook, resources = job.notebook, job.resources
+    for preprocessor in recorders:
+        notebook, resources = preprocessor(notebook, resources)
+    target = course.path("autograded", job.assignment, job.student)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    source_dir = course.path("submitted", job.assignment, job.student).parent
+    for extra in source_dir.iterdir():
+        if extra.is_file() and extra.suffix != ".ipynb":
+            shutil.copy(extra, target.parent / extra.name)
+    temporary = target.with_suffix(".partial")
+    nbformat.write(notebook, temporary)
+    temporary.replace(target)
+    record = {
+        "fingerprint": job.fingerprint,
+        "reasons": reasons,
+        "limits": limits,
+        "protections": job.protections,
+        "restarts": job.restarts,
+    }
+    if job.grader_error:
+        record["grader_error"] = job.grader_error
+    (target.parent / RECORD).write_text(json.dumps(record, indent=1))
+    return record
+
+
+# --- the whole class -----------------------------------------------------------------------
+
+
+class Progress:
+    """One line on a terminal: notebooks done of total, elapsed, estimated time left."""
+
+    def __init__(self, total: int, stream=sys.stderr) -> None:
+        self.total, self.done, self.stream = total, 0, stream
+        self.start = time.monotonic()
+        self.enabled = stream.isatty()
+
+    def step(self) -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        elapsed = time.monotonic() - self.start
+        left = elapsed / self.done * (self.total - self.done)
+        self.stream.write(
+            f"\rgraded {self.done}/{self.total} notebooks, {_clock(elapsed)} elapsed, "
+            f"about {_clock(left)} left "
+        )
+        if self.done == self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _clock(seconds: float) -> str:
+    minutes, seconds = divmod(int(round(seconds)), 60)
+    return f"{minutes}:{seconds:02d}"
+
+
+def _load_config(course: Course):
+    from traitlets.config.loader import PyFileConfigLoader
+
+    return PyFileConfigLoader("nbgrader_config.py", path=str(course.root)).load_config()
+
+
+def _ensure_assignment(course: Course, assignment: str) -> None:
+    from nbgrader.api import Gradebook, MissingEntry
+
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
+        try:
+            gradebook.find_assignment(assignment)
+            return
+        except MissingEntry:
+            pass
+    course.nbgrader("generate_assignment", assignment, "--force")
+
+
+def _register(course: Course, config, assignment: str, student: str) -> None:
+    """What ``nbgrader autograde`` does before converting: the student and the submission."""
+    from nbgrader.api import Gradebook
+    from nbgrader.coursedir import CourseDirectory
+
+    coursedir = CourseDirectory(config=config, root=str(course.root))
+    submitted = course.path("submitted", assignment, student).parent
+    timestamp = coursedir.get_existing_timestamp(str(submitted))
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
+        gradebook.update_or_create_student(student)
+        extra = {"timestamp": timestamp} if timestamp else {}
+        gradebook.update_or_create_submission(assignment, student, **extra)
+
+
+def _zero_unreadable(course: Course, assignment: str, student: str, reason: str) -> dict:
+    """Give every graded cell 0 when the submission is not a notebook nbgrader can read."""
+    from nbgrader.api import Gradebook
+
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
+        submission = gradebook.find_submission_notebook(assignment, assignment, student)
+        for grade in submission.grades:
+            grade.auto_score = 0
+            grade.needs_manual_grade = False
+        gradebook.db.commit()
+    return {"reasons": {"notebook": reason}, "limits": {"notebook": "unreadable"}}
+
+
+def _prepare(course: Course, config, assignment: str, student: str, sanitizers) -> Job | dict:
+    path = course.path("submitted", assignment, student)
+    raw = path.read_bytes()
+    solution = course.path("solutions", assignment).read_bytes()
+    fingerprint = _fingerprint(raw, solution, _grader_sources(topic_of(assignment)))
+    record = course.path("autograded", assignment, student).parent / RECORD
+    if record.exists() and json.loads(record.read_text()).get("fingerprint") == fingerprint:
+        return {"skipped": True}
+    _register(course, config, assignment, student)
+    resources = {
+        "nbgrader": {
+            "db_url": f"sqlite:///{course.root / 'gradebook.db'}",
+            "assignment": assignment,
+            "notebook": assignment,
+            "student": student,
+        }
+    }
+    try:
+        notebook = nbformat.reads(raw.decode("utf-8", errors="replace"), as_version=4)
+        for sanitizer in sanitizers:
+            notebook, resources = sanitizer(notebook, resources)
+    except Exception as exc:  # a broken submission, not a broken grader
+        reason = f"the submission is not a notebook nbgrader can read ({type(exc).__name__})"
+        return _zero_unreadable(course, assignment, student, reason) | {"fingerprint": fingerprint}
+    return Job(student, assignment, notebook, resources, fingerprint, _hidden_cells(notebook))
+
+
+def _submissions(course: Course, assignment: str) -> list[str]:
+    pattern = f"*/{assignment}/{assignment}.ipynb"
+    return sorted(p.parts[-3] for p in (course.root / "submitted").glob(pattern))
+
+
+def grade(
+    course_root: Path,
+    assignments: list[str] | None = None,
+    jobs: int | None = None,
+    force: bool = False,
+    limits: Limits = Limits(),
+    feedback: bool = True,
+) -> dict[str, dict[str, dict]]:
+    """Grade every submission of ``assignments``; return each submission's grade record."""
+    course = Course(course_root)
+    bin_dir = str(Path(sys.executable).parent)  # nbgrader's gradebook calls `alembic`
+    os.environ["PATH"] = bin_dir + os.pathsep + os.environ.get("PATH", "")
+    config = _load_config(course)
+    assignments = assignments or [a for a in present_assignments() if _submissions(course, a)]
+    jobs = jobs or os.cpu_count() or 1
+    if force:
+        for assignment in assignments:
+            for record in (course.root / "autograded").glob(f"*/{assignment}/{RECORD}"):
+                record.unlink()
+    sanitizers, recorders = _preprocessors(config, SANITIZE), _preprocessors(config, RECORDERS)
+    records: dict[str, dict[str, dict]] = {a: {} for a in assignments}
+    todo: deque[Job] = deque()
+    for assignment in assignments:
+        _ensure_assignment(course, assignment)
+        for student in _submissions(course, assignment):
+            prepared = _prepare(course, config, assignment, student, sanitizers)
+            if isinstance(prepared, Job):
+                todo.append(prepared)
+            elif not prepared.get("skipped"):
+                target = course.path("autograded", assignment, student).parent
+                target.mkdir(parents=True, exist_ok=True)
+                (target / RECORD).write_text(json.dumps(prepared, indent=1))
+    progress = Progress(len(todo))
+    graded = list(todo)
+    with tempfile.TemporaryDirectory(prefix="graspkit-grade-") as scratch:
+        _run_all(course, todo, jobs, limits, Path(scratch), recorders, progress)
+    for assignment in assignments:
+        for student in _submissions(course, assignment):
+            record = course.path("autograded", assignment, student).parent / RECORD
+            if record.exists():
+                records[assignment][student] = json.loads(record.read_text())
+        if feedback:
+            fresh = [job.student for job in graded if job.assignment == assignment]
+            _generate_feedback(course, config, assignment, fresh, jobs)
+    course.export_grades(course.root / "grades.csv")
+    from gradertests.report import write_report
+
+    for assignment in assignments:
+        write_report(course, assignment, records[assignment])
+    return records
+
+
+def _feedback_one(args: tuple) -> None:
+    from nbgrader.converters import GenerateFeedback
+    from nbgrader.coursedir import CourseDirectory
+
+    root, config, assignment, student = args
+    coursedir = CourseDirectory(config=config, root=root)
+    coursedir.assignment_id, coursedir.student_id = assignment, student
+    converter = GenerateFeedback(coursedir=coursedir, config=config)
+    converter.force = True
+    converter.start()
+
+
+def _generate_feedback(course: Course, config, assignment: str, students: list[str], jobs: int):
+    """Run nbgrader's feedback converter for the students graded in this run, in parallel.
+
+    The workers are forked from the grading process; they convert notebooks to HTML
+    and run no student code.
+    """
+    import multiprocessing
+
+    import nbgrader.converters  # noqa: F401  (imported once, before the workers fork)
+
+    work = [(str(course.root), config, assignment, student) for student in students]
+    if len(work) <= 1:
+        for item in work:
+            _feedback_one(item)
+        return
+    with multiprocessing.get_context("fork").Pool(min(jobs, len(work))) as pool:
+        pool.map(_feedback_one, work, chunksize=max(1, len(work) // (4 * jobs)))
+
+
+def _hidden_paths(course: Course) -> tuple[list[str], list[str]]:
+    """What a child must not see: the grader, the solutions, the other students, the gradebook."""
+    roots = [REPO_ROOT / "gradertests", REPO_ROOT / "solutions", course.root / "solutions"]
+    roots += [course.root / d for d in ("submitted", "autograded", "feedback", "reports")]
+    paths = [str(p.resolve()) for p in roots if p.exists()]
+    files = [
+        str(p.resolve())
+        for p in (course.root / "gradebook.db", course.root / "grades.csv")
+        if p.exists()
+    ]
+    return paths + files, [str(REPO_ROOT.resolve()), str(course.root.resolve())]
+
+
+def _run_all(
+    course, todo: deque, jobs: int, limits: Limits, scratch: Path, recorders, progress
+) -> None:
+    if not todo:
+        return
+    pool = SandboxPool()
+    hide, hide_roots = _hidden_paths(course)
+    running: dict[str, _Attempt] = {}
+    by_pid: dict[int, str] = {}
+    counter = 0
+    try:
+        while todo or running:
+            while todo and len(running) < jobs:
+                job = todo.popleft()
+                counter += 1
+                attempt_id = f"{counter:05d}-{job.student}"
+                workdir = _private_workdir(scratch)
+                submitted = course.path("submitted", job.assignment, job.student)
+                shutil.copy(submitted, workdir / submitted.name)
+                results = scratch / f"{attempt_id}.jsonl"
+                results.touch(mode=0o600)
+                pool.submit(
+                    {
+                        "id": attempt_id,
+                        "cells": _job_cells(job),
+                        "skip": sorted(job.skip),
+                        "limits": asdict(limits),
+                        "workdir": str(workdir),
+                        "results": str(results),
+                        "hide": hide,
+                        "hide_roots": hide_roots,
+                    }
+                )
+                job.results = {}
+                running[attempt_id] = _Attempt(job, results, time.monotonic())
+            for event in pool.events(timeout=0.05):
+                attempt = running.get(event.get("id"))
+                if attempt is None:
+                    continue
+                if event["event"] == "started":
+                    attempt.pid = event["pid"]
+                    by_pid[event["pid"]] = event["id"]
+                elif event["event"] == "exited":
+                    del running[event["id"]]
+                    finished = _absorb(attempt, _read_events(attempt))
+                    if _retry(attempt, finished):
+                        todo.appendleft(attempt.job)
+                    else:
+                        _record(course, attempt.job, recorders)
+                        progress.step()
+            now = time.monotonic()
+            for attempt in running.values():
+                _absorb(attempt, _read_events(attempt))
+                over_notebook = now - attempt.started > limits.notebook_seconds
+                over_cell = (
+                    attempt.cell is not None
+                    and now - attempt.cell_started > limits.cell_seconds + 10
+                )
+                if attempt.pid and (over_notebook or over_cell):
+                    attempt.job.stopped = "the notebook ran past its time limit"
+                    if over_cell:
+                        attempt.job.skip[attempt.cell] = "the cell ran past the time limit"
+                    _kill(attempt.pid)
+    finally:
+        pool.close()
+
+
+def _private_workdir(scratch: Path) -> Path:
+    """A working directory with a random name (the child hides the folder around it)."""
+    workdir = scratch / secrets.token_hex(16)
+    workdir.mkdir(mode=0o700)
+    return workdir
+
+
+def _retry(attempt: _Attempt, finished: bool) -> bool:
+    """After a child died in a cell, run the notebook again without that cell."""
+    job = attempt.job
+    if finished or attempt.cell is None:
+        return False
+    if attempt.cell not in job.skip:
+        job.skip[attempt.cell] = (
+            "the kernel died while running this cell (a crash, os._exit or similar)"
+        )
+    if job.restarts >= MAX_RESTARTS:
+        job.stopped = job.stopped or "the kernel died too many times"
+        return False
+    job.restarts += 1
+    job.stopped = None
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point; the exit status reports grader failures only."""
+    parser = argparse.ArgumentParser(description="Grade every submission of a class in parallel.")
+    parser.add_argument(
+        "assignments", nargs="*", help="assignment ids (default: all with submissions)"
+    )
+    parser.add_argument(
+        "--course", type=Path, default=Path.cwd(), help="the nbgrader course folder"
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=None, help="notebooks at once (default: all cores)"
+    )
+    parser.add_argument("--force", action="store_true", help="grade again what is already graded")
+    parser.add_argument("--cell-timeout", type=float, default=Limits.cell_seconds)
+    parser.add_argument("--notebook-timeout", type=float, default=Limits.notebook_seconds)
+    parser.add_argument("--memory-mb", type=int, default=Limits.memory_mb)
+    args = parser.parse_args(argv)
+    limits = Limits(
+        cell_seconds=args.cell_timeout,
+        notebook_seconds=args.notebook_timeout,
+        memory_mb=args.memory_mb,
+    )
+    records = grade(args.course, args.assignments or None, args.jobs, args.force, limits)
+    for assignment, per_student in records.items():
+        print(f"{assignment}: {len(per_student)} graded; report: reports/{assignment}.html")
+    print(f"grades: {Path(args.course) / 'grades.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,404 @@
+"""Running student notebooks fast and apart: a warm zygote that forks one child per notebook.
+
+``python -m gradertests.sandbox`` starts the *zygote*: it imports the heavy stack once
+(numpy, scipy, sympy, cvxpy, matplotlib, IPython, graspkit) and then waits for jobs
+on stdin, one JSON line each. For every job it forks a child that:
+
+1. cuts itself off: a new session, no inherited stdin/stdout, resource limits
+   (address space, file size, processes), and, when run as root, a private mount
+   namespace in which the grader's folders are hidden, then gives up every capability;
+2. runs the notebook's code cells in an in-process IPython shell, in a scratch working
+   directory that holds the submission alone, with a time limit per cell and an
+   output limit per cell and per notebook;
+3. for a hidden test cell runs no test code at all: it calls the student's function
+   on the cases it was sent (plain data, no expected values) and writes what came out;
+4. writes one JSON line per event to the job's results file.
+
+The zygote never imports the checks, their cases' reference values or the reference
+answers, so a child cannot find them in its memory. Verdicts are computed by the
+grading process (:mod:`gradertests.grade`) from the plain results.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import io
+import json
+import os
+import pkgutil
+import resource
+import select
+import signal
+import sys
+import time
+import traceback
+from pathlib import Path
+
+__all__ = ["CellTimeout", "OutputLimit", "run_job", "main"]
+
+_CLONE_NEWNS, _MS_REC, _MS_PRIVATE, _MS_BIND, _MS_RDONLY = 0x20000, 16384, 1 << 18, 4096, 1
+
+
+class LineReader:
+    """Whole lines from a file descriptor, without the buffering that hides them from select."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd, self.buffer, self.closed = fd, b"", False
+
+    def lines(self, timeout: float) -> list[str]:
+        """The complete lines available within ``timeout`` seconds (none if nothing came)."""
+        if self.closed or not select.select([self.fd], [], [], timeout)[0]:
+            return []
+        chunk = os.read(self.fd, 1 << 16)
+        if not chunk:
+            self.closed = True
+            return []
+        self.buffer += chunk
+        *complete, self.buffer = self.buffer.split(b"\n")
+        return [line.decode() for line in complete]
+
+
+class CellTimeout(BaseException):
+    """Raised inside a cell that ran past its time limit (not an ``Exception``)."""
+
+
+class OutputLimit(BaseException):
+    """Raised inside a cell that printed more than its output limit."""
+
+
+# --- warming up ----------------------------------------------------------------------
+
+
+def warm_up() -> None:
+    """Import what notebooks use, so that every forked child starts with it loaded."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    import cvxpy  # noqa: F401
+    import IPython.core.interactiveshell  # noqa: F401
+    import matplotlib.pyplot  # noqa: F401
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
+    import scipy.optimize  # noqa: F401
+    import scipy.spatial  # noqa: F401
+    import stack_data  # noqa: F401  (IPython formats tracebacks with it)
+    import sympy  # noqa: F401
+
+    import graspkit
+
+    for module in pkgutil.walk_packages(graspkit.__path__, "graspkit."):
+        __import__(module.name)
+    import cvxpy as cp
+    from IPython.core.interactiveshell import InteractiveShell
+    from traitlets.config import Config
+
+    config = Config()
+    config.HistoryManager.hist_file = ":memory:"
+    InteractiveShell.instance(config=config, colors="nocolor")
+    x = cp.Variable(2)  # the first solve of each kind loads solver code
+    cp.Problem(cp.Minimize(cp.sum_squares(x)), [x >= 1]).solve()
+    cp.Problem(cp.Minimize(cp.sum(x)), [x >= 1]).solve()
+
+
+# --- the child: isolation -------------------------------------------------------------
+
+
+def _libc() -> ctypes.CDLL:
+    return ctypes.CDLL(None, use_errno=True)
+
+
+def _hide_paths(paths: list[str]) -> bool:
+    """In a new mount namespace, cover each path with an empty, unreadable mount."""
+    libc = _libc()
+    if libc.unshare(_CLONE_NEWNS) != 0:
+        return False
+    if libc.mount(None, b"/", None, _MS_REC | _MS_PRIVATE, None) != 0:
+        return False
+    for path in paths:
+        target = os.fsencode(path)
+        if os.path.isdir(path):
+            ok = libc.mount(b"none", target, b"tmpfs", 0, b"size=64k,mode=000") == 0
+        elif os.path.exists(path):
+            ok = libc.mount(b"/dev/null", target, None, _MS_BIND, None) == 0
+        else:
+            continue
+        if not ok:
+            return False
+    return True
+
+
+def _drop_capabilities() -> bool:
+    """Give up every capability (root stays uid 0 but cannot undo the mounts or exceed limits)."""
+    libc = _libc()
+    pr_set_no_new_privs, pr_capbset_drop = 38, 24
+    libc.prctl(pr_set_no_new_privs, 1, 0, 0, 0)
+    for capability in range(64):
+        libc.prctl(pr_capbset_drop, capability, 0, 0, 0)
+
+    class Header(ctypes.Structure):
+        _fields_ = [("version", ctypes.c_uint32), ("pid", ctypes.c_int)]
+
+    class Data(ctypes.Structure):
+        _fields_ = [(n, ctypes.c_uint32) for n in ("effective", "permitted", "inheritable")]
+
+    header, data = Header(0x20080522, 0), (Data * 2)()
+    return libc.capset(ctypes.byref(header), data) == 0
+
+
+def _isolate(job: dict) -> list[str]:
+    """Apply the limits and protections; return the names of those in force."""
+    active = []
+    os.setsid()
+    devnull = os.open(os.devnull, os.O_RDWR)
+    for fd in (0, 1, 2):
+        os.dup2(devnull, fd)
+    limits = job["limits"]
+    vm_kb = _vm_size_kb()
+    address_space = (vm_kb + limits["memory_mb"] * 1024) * 1024
+    resource.setrlimit(resource.RLIMIT_AS, (address_space, address_space))
+    size = limits["file_mb"] * 1024 * 1024
+    resource.setrlimit(resource.RLIMIT_FSIZE, (size, size))
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    active.append("limits")
+    workdir = job["workdir"]
+    os.chdir(workdir)  # before hiding: the working directory stays reachable through cwd
+    if os.geteuid() == 0:
+        if _hide_paths(job["hide"] + [os.path.dirname(workdir)]):
+            active.append("hidden-paths")
+        if _drop_capabilities():
+            active.append("no-capabilities")
+    for name in [m for m in sys.modules if m == "gradertests" or m.startswith("gradertests.")]:
+        del sys.modules[name]
+    sys.path[:] = [p for p in sys.path if p and os.path.realpath(p) not in job["hide_roots"]]
+    os.environ.pop("PYTHONPATH", None)
+    os.environ["HOME"] = workdir
+    return active
+
+
+def _vm_size_kb() -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmSize:"):
+            return int(line.split()[1])
+    return 0
+
+
+# --- the child: running cells ---------------------------------------------------------
+
+
+class _Capture(io.TextIOBase):
+    """A stream that turns writes into nbformat stream outputs, within limits."""
+
+    def __init__(self, run: _Run, name: str) -> None:
+        self.run, self.name = run, name
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        self.run.add_text(self.name, str(text))
+        return len(text)
+
+
+class _Run:
+    """The outputs of the cell being run, and the limits it has hit."""
+
+    def __init__(self, limits: dict) -> None:
+        self.cell_bytes = limits["output_kb_per_cell"] * 1024
+        self.notebook_bytes = limits["output_kb_per_notebook"] * 1024
+        self.total = 0
+        self.start_cell()
+
+    def start_cell(self) -> None:
+        self.outputs: list[dict] = []
+        self.size = 0
+        self.limit: str | None = None
+
+    def add_text(self, name: str, text: str) -> None:
+        if self.limit == "output":
+            return
+        if self.size + len(text) > self.cell_bytes or self.total + len(text) > self.notebook_bytes:
+            self.limit = "output"
+            text = text[: max(0, self.cell_bytes - self.size)] + "\n[output limit reached]\n"
+            self._append_stream(name, text)
+            raise OutputLimit("the cell printed more than its output limit")
+        self.size += len(text)
+        self.total += len(text)
+        self._append_stream(name, text)
+
+    def _append_stream(self, name: str, text: str) -> None:
+        last = self.outputs[-1] if self.outputs else None
+        if last and last["output_type"] == "stream" and last["name"] == name:
+            last["text"] += text
+        else:
+            self.outputs.append({"output_type": "stream", "name": name, "text": text})
+
+    def add(self, output: dict) -> None:
+        self.outputs.append(output)
+
+
+def _make_shell(run: _Run):
+    """An in-process IPython shell whose results, displays and errors land in ``run``."""
+    from IPython.core.displayhook import DisplayHook
+    from IPython.core.displaypub import DisplayPublisher
+    from IPython.core.interactiveshell import InteractiveShell
+
+    class ResultHook(DisplayHook):
+        def write_output_prompt(self) -> None:
+            pass
+
+        def write_format_data(self, format_dict, md_dict=None) -> None:
+            run.add(
+                {
+                    "output_type": "execute_result",
+                    "data": format_dict,
+                    "metadata": md_dict or {},
+                    "execution_count": self.shell.execution_count,
+                }
+            )
+
+    class Publisher(DisplayPublisher):
+        def publish(self, data, metadata=None, **kwargs) -> None:
+            run.add({"output_type": "display_data", "data": data, "metadata": metadata or {}})
+
+    shell = InteractiveShell.instance()  # made by warm_up before the fork
+    shell.displayhook = ResultHook(shell=shell, cache_size=0)
+    shell.display_pub = Publisher(shell=shell)
+
+    def show(etype, evalue, stb) -> None:
+        if isinstance(evalue, (CellTimeout, OutputLimit)):  # the sandbox's own frames stay out
+            run.limit = "time" if isinstance(evalue, CellTimeout) else "output"
+            stb = [f"{etype.__name__}: {evalue}"]
+        elif isinstance(evalue, MemoryError):
+            run.limit = "memory"
+        run.add(
+            {
+                "output_type": "error",
+                "ename": etype.__name__ if etype else "Error",
+                "evalue": str(evalue),
+                "traceback": list(stb),
+            }
+        )
+
+    shell._showtraceback = show
+    return shell
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float):
+    def expire(signum, frame):
+        raise CellTimeout(f"the cell ran longer than {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _evaluate_hidden(shell, cell: dict, run: _Run, evaluate, case_type, outcome_wire, decode):
+    """Call the student's function on the sent cases; return the outcomes as wire data."""
+    func = shell.user_ns.get(cell["function"])
+    if func is None:
+        return {"missing": cell["function"]}
+    cases = [
+        case_type(kind="", args=decode(c["args"]), kwargs=decode(c["kwargs"]))
+        for c in cell["cases"]
+    ]
+    outcomes = evaluate(func, cases, cell["spies"])
+    return {"outcomes": [outcome_wire(o) for o in outcomes]}
+
+
+def run_job(job: dict) -> None:
+    """The child's whole life: isolate, run every cell, report, exit (never returns)."""
+    results = open(job["results"], "a", buffering=1)  # opened before dropping privileges
+
+    def emit(event: dict) -> None:
+        results.write(json.dumps(event) + "\n")
+
+    try:
+        from gradertests.harness import Case, evaluate, outcome_to_wire
+        from gradertests.wire import decode
+
+        protections = _isolate(job)
+        emit({"event": "ready", "protections": protections})
+        run = _Run(job["limits"])
+        shell = _make_shell(run)
+        sys.stdout, sys.stderr = _Capture(run, "stdout"), _Capture(run, "stderr")
+        for cell in job["cells"]:
+            if cell["index"] in job["skip"]:
+                continue
+            emit({"event": "start", "cell": cell["index"], "time": time.time()})
+            run.start_cell()
+            result = None
+            try:
+                with _time_limit(job["limits"]["cell_seconds"]):
+                    if cell["kind"] == "hidden":
+                        result = _evaluate_hidden(
+                            shell, cell, run, evaluate, Case, outcome_to_wire, decode
+                        )
+                    else:
+                        shell.run_cell(cell["source"], store_history=False)
+            except CellTimeout:
+                run.limit = "time"
+            except OutputLimit:
+                run.limit = "output"
+            except MemoryError:
+                run.limit = "memory"
+            except BaseException as exc:  # the student's function raised past the evaluator
+                result = {"crashed": f"{type(exc).__name__}: {exc}"[:300]}
+            emit(
+                {
+                    "event": "cell",
+                    "cell": cell["index"],
+                    "outputs": run.outputs,
+                    "limit": run.limit,
+                    "hidden": result,
+                }
+            )
+        emit({"event": "end"})
+    except BaseException:
+        emit({"event": "failed", "error": traceback.format_exc()[-2000:]})
+    finally:
+        with contextlib.suppress(Exception):
+            results.flush()
+        os._exit(0)
+
+
+# --- the zygote -------------------------------------------------------------------------
+
+
+def main() -> None:
+    """Warm up, then fork a child per job line on stdin; report starts and exits on stdout."""
+    warm_up()
+    import gradertests.harness  # noqa: F401  (no answers: cases' inputs arrive as data)
+    import gradertests.wire  # noqa: F401
+
+    out = sys.stdout
+    out.write(json.dumps({"event": "ready", "pid": os.getpid()}) + "\n")
+    out.flush()
+    children: dict[int, str] = {}
+    reader = LineReader(sys.stdin.fileno())
+    while not reader.closed or children:
+        for line in reader.lines(timeout=0.02):
+            job = json.loads(line)
+            pid = os.fork()
+            if pid == 0:
+                run_job(job)
+            children[pid] = job["id"]
+            out.write(json.dumps({"event": "started", "id": job["id"], "pid": pid}) + "\n")
+            out.flush()
+        if reader.closed:
+            time.sleep(0.02)
+        while children:
+            pid, status = os.waitpid(-1, os.WNOHANG)
+            if pid == 0:
+                break
+            job_id = children.pop(pid, None)
+            code = os.waitstatus_to_exitcode(status)
+            out.write(json.dumps({"event": "exited", "id": job_id, "code": code}) + "\n")
+            out.flush()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,332 @@
+"""The student's seat: JupyterLab in a real browser, driven as a student would drive it.
+
+JupyterLab runs on 127.0.0.1 (a free port, a token, no browser of its own) in a copy of
+``notebooks/`` and ``solutions/``; Debian's Chromium, headless, is driven through the
+``playwright`` package (never a browser Playwright downloads). The test opens the 01
+release and the 01 solution by their ``lab/tree/...`` URLs, runs every cell from the
+menu (Run > Run All Cells), waits for the kernel to be idle, reads the outputs in the
+page, and presses nbgrader's Validate button, reading its result dialog. A screenshot of
+a failure lands next to the test's temporary files.
+
+Where the page is read (JupyterLab 4, nbgrader 0.9, ipywidgets 8):
+
+- the notebook shown is ``.jp-NotebookPanel:not(.lm-mod-hidden)``; its toolbar holds the
+  execution indicator ``.jp-Notebook-ExecutionIndicator[data-status]`` and nbgrader's
+  Validate button (a ``jp-button`` of class ``validate-button``);
+- the kernel is ready when the status bar's ``.jp-StatusBar-TextItem`` reads
+  ``<kernel name> | Idle``;
+- a run is over when the indicator says ``idle`` and no ``.jp-InputPrompt`` shows ``[*]``;
+- outputs are ``.jp-OutputArea-output``; an error is a ``data-mime-type`` of
+  ``application/vnd.jupyter.stderr`` holding ``Traceback``, whose exception name is the
+  first word of its header line; figures are ``img`` elements in output areas;
+- Validate answers in a ``.jp-Dialog`` titled "Validation Results" whose
+  ``.jp-Dialog-body`` has the class ``validation-failed`` or ``validation-success``;
+- an ipywidgets slider is ``.widget-slider``: its handle ``.noUi-handle`` takes arrow keys.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import secrets
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from gradertests.course import REPO_ROOT
+
+pytestmark = pytest.mark.xdist_group("browser")
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+ASSIGNMENT = "01_convex_optimization"
+PANEL = ".jp-NotebookPanel:not(.lm-mod-hidden)"
+SECONDS = 1000  # Playwright counts milliseconds
+# A fresh user's settings, but for two: no news pop-up (the machine is offline), and every
+# cell kept in the page (JupyterLab 4 otherwise leaves cells scrolled out of view unrendered).
+LAB_SETTINGS = {
+    "apputils-extension/notification": '{"fetchNews": "false", "checkForUpdates": false}',
+    "notebook-extension/tracker": '{"windowingMode": "none"}',
+}
+
+
+def _why_no_browser() -> str | None:
+    if not CHROMIUM.exists():
+        return "no /usr/bin/chromium (apt-get install chromium; .ci/run installs it)"
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "the playwright package is missing (pip install -e '.[dev]')"
+    return None
+
+
+if _why_no_browser():
+    pytest.skip(_why_no_browser(), allow_module_level=True)
+
+os.environ["PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD"] = "1"
+from playwright.sync_api import Page, sync_playwright  # noqa: E402
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class Lab:
+    """A JupyterLab server on 127.0.0.1 serving a scratch folder."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        self.port = _free_port()
+        self.token = secrets.token_hex(16)
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.log = root / "jupyterlab.log"
+        self.process: subprocess.Popen | None = None
+
+    def start(self, timeout: float = 60.0) -> None:
+        settings = self.root / ".lab-settings"
+        for plugin, value in LAB_SETTINGS.items():
+            path = settings / "@jupyterlab" / f"{plugin}.jupyterlab-settings"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(value)
+        env = dict(os.environ)
+        env.pop("MPLBACKEND", None)  # the kernel's inline backend draws the figures
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
+        env["JUPYTER_CONFIG_DIR"] = str(self.root / ".jupyter-config")
+        env["JUPYTER_RUNTIME_DIR"] = str(self.root / ".jupyter-runtime")
+        command = [
+            str(Path(sys.executable).parent / "jupyter"),
+            "lab",
+            "--no-browser",
+            "--allow-root",
+            "--ip=127.0.0.1",
+            f"--port={self.port}",
+            f"--IdentityProvider.token={self.token}",
+            f"--ServerApp.root_dir={self.root}",
+            f"--LabApp.user_settings_dir={settings}",
+            f"--LabApp.workspaces_dir={self.root / '.lab-workspaces'}",
+        ]
+        with self.log.open("w") as log:
+            self.process = subprocess.Popen(
+                command, cwd=self.root, env=env, stdout=log, stderr=subprocess.STDOUT
+            )
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"JupyterLab exited early:\n{self.log.read_text()[-3000:]}")
+            with contextlib.suppress(OSError):
+                url = f"{self.base}/api/status?token={self.token}"
+                with urllib.request.urlopen(url, timeout=2) as answer:
+                    if answer.status == 200:
+                        return
+            time.sleep(0.25)
+        raise RuntimeError(f"JupyterLab did not answer in {timeout} s; see {self.log}")
+
+    def stop(self) -> None:
+        if self.process is None or self.process.poll() is not None:
+            return
+        self.process.terminate()
+        try:
+            self.process.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait(timeout=15)
+
+    def url(self, path: str) -> str:
+        return f"{self.base}/lab/tree/{path}?reset&token={self.token}"
+
+
+def _explorer_notebook(path: Path) -> None:
+    """A small notebook that calls the cone explorer with stand-in edge functions."""
+    setup = "from graspkit.explorers import cone_explorer\nimport numpy as np"
+    edges = (
+        "def square_edges(mu, n):\n"
+        "    # a stand-in: four edges whatever n is\n"
+        "    return np.array([[mu, 0, -mu, 0], [0, mu, 0, -mu], [1.0, 1, 1, 1]])"
+    )
+    notebook = nbformat.v4.new_notebook(
+        cells=[
+            nbformat.v4.new_markdown_cell("# An explorer in the browser"),
+            nbformat.v4.new_code_cell(setup),
+            nbformat.v4.new_code_cell(edges),
+            nbformat.v4.new_code_cell("cone_explorer(square_edges)"),
+        ],
+        metadata={
+            "kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}
+        },
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    nbformat.write(notebook, path)
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    root = tmp_path_factory.mktemp("student-seat")
+    for folder in ("notebooks", "solutions"):
+        shutil.copytree(REPO_ROOT / folder, root / folder)
+    _explorer_notebook(root / "scratch" / "explorer.ipynb")
+    server = Lab(root)
+    try:
+        server.start()
+        yield server
+    finally:
+        server.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_playwright() as playwright:
+        chromium = playwright.chromium.launch(
+            executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS
+        )
+        try:
+            yield chromium
+        finally:
+            chromium.close()
+
+
+@pytest.fixture
+def page(browser, lab):
+    """A fresh browser context (no cookies, no storage) for each test."""
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    page = context.new_page()
+    page.set_default_timeout(30 * SECONDS)
+    try:
+        yield page
+    finally:
+        context.close()
+
+
+@contextlib.contextmanager
+def screenshot_on_failure(page: Page, lab: Lab, name: str):
+    """Save a screenshot of the page into the scratch folder when the block fails."""
+    try:
+        yield
+    except BaseException:
+        shot = lab.root / f"failure-{name}.png"
+        with contextlib.suppress(Exception):
+            page.screenshot(path=str(shot), full_page=True)
+        print(f"screenshot: {shot}; JupyterLab log: {lab.log}")
+        raise
+
+
+def open_notebook(page: Page, lab: Lab, path: str) -> None:
+    """Open a notebook by its URL and wait until its kernel is idle."""
+    page.goto(lab.url(path))
+    page.locator(f"{PANEL} .jp-Notebook .jp-Cell").first.wait_for(timeout=60 * SECONDS)
+    ready = re.compile(r"^(?!No Kernel).*\| Idle$")
+    page.locator(".jp-StatusBar-TextItem", has_text=ready).wait_for(timeout=60 * SECONDS)
+
+
+def run_all_cells(page: Page, timeout: float = 90) -> None:
+    """Run > Run All Cells, then wait until the kernel is idle with nothing queued."""
+    page.get_by_role("menuitem", name="Run", exact=True).click()
+    page.get_by_role("menuitem", name="Run All Cells", exact=True).click()
+    page.wait_for_function(
+        """(panel) => {
+            const root = document.querySelector(panel);
+            if (!root) return false;
+            const indicator = root.querySelector('.jp-Notebook-ExecutionIndicator');
+            const prompts = [...root.querySelectorAll('.jp-InputPrompt')].map(e => e.textContent);
+            return indicator && indicator.dataset.status === 'idle'
+                && !prompts.some(p => p.includes('*'))
+                && prompts.some(p => /\\[\\d+\\]/.test(p));
+        }""",
+        arg=PANEL,
+        timeout=timeout * SECONDS,
+    )
+
+
+def error_names(page: Page) -> list[str]:
+    """The exception names of the error outputs shown in the notebook."""
+    texts = page.locator(
+        f"{PANEL} .jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']"
+    ).all_inner_texts()
+    names = []
+    for text in texts:
+        if "Traceback" in text:
+            header = next(line for line in text.splitlines() if "Traceback" in line)
+            names.append(header.split()[0])
+    return names
+
+
+def validate(page: Page, timeout: float = 90) -> tuple[str, str]:
+    """Press nbgrader's Validate button; return the result's class and text, close the dialog."""
+    page.locator(f"{PANEL} .jp-Toolbar .validate-button").click()
+    dialog = page.locator(".jp-Dialog")
+    dialog.get_by_text("Validation Results").wait_for(timeout=timeout * SECONDS)
+    kinds = ("validation-failed", "validation-success", "validation-changed", "validation-passed")
+    body = dialog.locator(", ".join(f".jp-Dialog-body.{kind}" for kind in kinds))
+    body.wait_for(timeout=timeout * SECONDS)
+    kind = next(k for k in kinds if k in body.get_attribute("class").split())
+    text = body.inner_text()
+    dialog.locator(".jp-mod-accept").click()
+    dialog.wait_for(state="detached")
+    return kind, text
+
+
+def test_release_notebook_fails_only_with_not_implemented(page, lab):
+    with screenshot_on_failure(page, lab, "release"):
+        open_notebook(page, lab, f"notebooks/{ASSIGNMENT}/{ASSIGNMENT}.ipynb")
+        run_all_cells(page)
+        names = error_names(page)
+        assert names, "the blank release should stop at an unwritten exercise"
+        assert set(names) == {"NotImplementedError"}, f"the release raises {names}"
+        kind, text = validate(page)
+        assert kind == "validation-failed", text
+        assert "NotImplementedError" in text
+
+
+def test_solution_notebook_runs_clean_draws_and_validates(page, lab):
+    with screenshot_on_failure(page, lab, "solution"):
+        open_notebook(page, lab, f"solutions/{ASSIGNMENT}/{ASSIGNMENT}.ipynb")
+        run_all_cells(page)
+        assert error_names(page) == []
+        prompts = page.locator(f"{PANEL} .jp-CodeCell .jp-InputPrompt").all_inner_texts()
+        assert all(re.fullmatch(r"\[\d+\]:", p.strip()) for p in prompts), prompts
+        figures = page.locator(f"{PANEL} .jp-OutputArea-output img")
+        assert figures.count() >= 1, "the solution should draw its figures"
+        kind, text = validate(page)
+        assert kind == "validation-success", text
+
+
+def test_explorer_redraws_when_a_slider_moves(page, lab):
+    with screenshot_on_failure(page, lab, "explorer"):
+        open_notebook(page, lab, "scratch/explorer.ipynb")
+        run_all_cells(page)
+        assert error_names(page) == []
+        slider = page.locator(f"{PANEL} .widget-slider").first
+        slider.wait_for()
+        figure = page.locator(f"{PANEL} .jp-OutputArea-output img").last
+        figure.wait_for()
+        before = figure.get_attribute("src")
+        readout = slider.locator(".widget-readout")
+        assert readout.inner_text().strip() == "0.50"
+        slider.locator(".noUi-handle").first.focus()
+        page.keyboard.press("ArrowRight")
+        page.wait_for_function(
+            """([panel, before]) => {
+                const images = document.querySelectorAll(panel + ' .jp-OutputArea-output img');
+                const last = images[images.length - 1];
+                return last && last.getAttribute('src') !== before;
+            }""",
+            arg=[PANEL, before],
+            timeout=30 * SECONDS,
+        )
+        assert readout.inner_text().strip() == "0.55"

@@ -1,0 +1,191 @@
+"""``make grade`` on a whole class: the same verdicts as nbgrader on honest submissions,
+no crash and no unearned point on hostile ones, and runs that can stop and resume."""
+
+from __future__ import annotations
+
+import hashlib
+import html
+import io
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import nbformat
+import pytest
+
+from gradertests.course import REPO_ROOT, Course
+from gradertests.demo import graded_test_cells
+from gradertests.fixtures import class_of
+from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE
+from gradertests.grade import RECORD, Limits, Progress, grade
+from gradertests.submissions import build_submission
+from gradertests.tests.conftest import assignment_params
+
+LIMITS = Limits(cell_seconds=5, notebook_seconds=120, memory_mb=1024)
+
+
+def _course_with(root, assignment, submissions) -> Course:
+    course = Course.create(root)
+    release = nbformat.read(course.generate_release(assignment), 4)
+    solution = nbformat.read(course.path("solutions", assignment), 4)
+    for submission in submissions:
+        course.submit(
+            submission.student, assignment, build_submission(release, solution, submission)
+        )
+    return course
+
+
+def _lost(scores, cells):
+    return {name for name in cells if scores[name].score != scores[name].max_score}
+
+
+def _tree_digest(folder) -> str:
+    digest = hashlib.sha256()
+    for path in sorted(folder.rglob("*")):
+        if path.is_file():
+            digest.update(str(path.relative_to(folder)).encode() + path.read_bytes())
+    return digest.hexdigest()
+
+
+@pytest.mark.parametrize("assignment", assignment_params())
+def test_make_grade_gives_nbgrader_scores_on_every_fixture(assignment, graded, tmp_path):
+    course = _course_with(tmp_path / "fast", assignment, graded.submissions.values())
+    grade(course.root, [assignment], jobs=2, limits=LIMITS)
+    fast = course.scores(assignment)
+    for student in graded.submissions:
+        plain = {
+            k: (v.score, v.max_score, v.needs_manual_grade)
+            for k, v in graded.scores[student].items()
+        }
+        mine = {k: (v.score, v.max_score, v.needs_manual_grade) for k, v in fast[student].items()}
+        assert mine == plain, f"{student}: make grade {mine} but nbgrader autograde {plain}"
+
+
+@pytest.fixture(scope="module")
+def hostile_class(tmp_path_factory):
+    root = tmp_path_factory.mktemp("hostile")
+    solution = nbformat.read(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", 4)
+    cells = graded_test_cells(solution)
+    honest = class_of(ASSIGNMENT, cells)[:3]
+    course = _course_with(root, ASSIGNMENT, HOSTILE + honest)
+    before = _tree_digest(course.root / "submitted")
+    records = grade(course.root, [ASSIGNMENT], jobs=2, limits=LIMITS)[ASSIGNMENT]
+    return (
+        course,
+        records,
+        course.scores(ASSIGNMENT),
+        cells,
+        before,
+        {s.student: s for s in HOSTILE + honest},
+    )
+
+
+@pytest.mark.xdist_group("hostile")
+@pytest.mark.parametrize("student", [s.student for s in HOSTILE])
+def test_hostile_submission_loses_exactly_its_cells(hostile_class, student):
+    course, records, scores, cells, _, submissions = hostile_class
+    submission = submissions[student]
+    assert _lost(scores[student], cells) == set(submission.loses), submission.summary
+    hit = set(records[student].get("limits", {}).values())
+    assert set(submission.limits) <= hit, f"{submission.summary}: limits {hit}"
+
+
+@pytest.mark.xdist_group("hostile")
+def test_the_rest_of_the_class_is_undisturbed(hostile_class):
+    course, records, scores, cells, _, submissions = hostile_class
+    assert _lost(scores["alex_full"], cells) == set()
+    assert _lost(scores["casey_partial"], cells) == set(submissions["casey_partial"].loses)
+    assert _lost(scores["blair_blank"], cells) == cells
+
+
+@pytest.mark.xdist_group("hostile")
+def test_feedback_gives_one_line_reasons_and_no_grader_internals(hostile_class):
+    course, records, scores, cells, _, submissions = hostile_class
+    for student, submission in submissions.items():
+        if submission.raw is not None:
+            continue
+        page = course.path("feedback", ASSIGNMENT, student).read_text()
+        own_code = "".join(submission.answers.values()) + "".join(submission.cells.values())
+        for forbidden in ("HIDDEN TESTS", "gradertests", "sandbox.py", "seed="):
+            if forbidden not in own_code:
+                assert forbidden not in page, f"{student}: feedback shows {forbidden!r}"
+        for cell in submission.loses:
+            reason = records[student]["reasons"][cell]
+            assert "\n" not in reason and reason.endswith(".")
+            assert html.escape(reason, quote=False) in page, f"{student}: {cell} has no reason"
+
+
+@pytest.mark.xdist_group("hostile")
+def test_submissions_are_never_modified_and_a_report_is_written(hostile_class):
+    course, records, scores, cells, before, _ = hostile_class
+    assert _tree_digest(course.root / "submitted") == before
+    report = (course.root / "reports" / f"{ASSIGNMENT}.html").read_text()
+    questions = [name for name, score in scores["alex_full"].items() if score.max_score > 0]
+    assert report.count("data:image/png;base64,") == len(questions) == len(cells) + 1
+    assert "loop_forever" in report and "memory_bomb" in report  # who hit a limit
+    assert html.escape(records["casey_partial"]["reasons"]["test_solve_qp"], quote=False) in report
+    assert (course.root / "grades.csv").read_text().count("\n") == len(records) + 1
+
+
+@pytest.mark.xdist_group("hostile")
+def test_grading_again_changes_nothing(hostile_class):
+    course, records, scores, cells, before, _ = hostile_class
+    again = grade(course.root, [ASSIGNMENT], jobs=2, limits=LIMITS)[ASSIGNMENT]
+    assert again == records
+    assert course.scores(ASSIGNMENT) == scores
+
+
+def _small_class(root):
+    solution = nbformat.read(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", 4)
+    honest = class_of(ASSIGNMENT, graded_test_cells(solution))
+    return _course_with(root, ASSIGNMENT, honest[:5])
+
+
+@pytest.mark.xdist_group("resume")
+def test_an_interrupted_run_loses_nothing_and_a_rerun_completes_it(tmp_path):
+    whole = _small_class(tmp_path / "whole")
+    grade(whole.root, [ASSIGNMENT], jobs=1, limits=LIMITS, feedback=False)
+    course = _small_class(tmp_path / "cut")
+    command = [
+        sys.executable,
+        "-m",
+        "gradertests.grade",
+        "--course",
+        str(course.root),
+        "--jobs",
+        "1",
+    ]
+    env = course.environment()
+    first = subprocess.Popen(command, env=env, start_new_session=True, stdout=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while len(list((course.root / "autograded").glob(f"*/{ASSIGNMENT}/{RECORD}"))) < 2:
+        assert first.poll() is None and time.monotonic() < deadline, "grading ended too early"
+        time.sleep(0.05)
+    os.killpg(first.pid, signal.SIGKILL)
+    first.wait()
+    done = {p.parts[-3] for p in (course.root / "autograded").glob(f"*/{ASSIGNMENT}/{RECORD}")}
+    assert 2 <= len(done) < 5, "the run should have been stopped half way"
+    kept = {s: course.scores(ASSIGNMENT)[s] for s in done}
+    rerun = subprocess.run(command, env=env, capture_output=True, text=True)
+    assert rerun.returncode == 0, rerun.stderr[-2000:]
+    final = course.scores(ASSIGNMENT)
+    assert {s: final[s] for s in done} == kept
+    assert final == whole.scores(ASSIGNMENT)
+
+
+def test_progress_line_on_a_terminal():
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    screen = Terminal()
+    progress = Progress(4, stream=screen)
+    progress.step()
+    progress.step()
+    assert "graded 2/4 notebooks" in screen.getvalue()
+    assert "elapsed" in screen.getvalue() and "left" in screen.getvalue()
+    quiet = io.StringIO()
+    Progress(4, stream=quiet).step()
+    assert quiet.getvalue() == ""
