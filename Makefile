@@ -9,7 +9,7 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 LAB_DIR ?= notebooks
 COURSE ?= $(CURDIR)
 
-.PHONY: help venv release demo test lint lab lectures grade bench clean
+.PHONY: help venv release demo test lint lab lectures grade gradescope bench clean
 
 help:
 	@echo "make demo     release the notebooks, grade the sample class, print the scores"
@@ -18,6 +18,7 @@ help:
 	@echo "make lab      open JupyterLab on the student notebooks (LAB_DIR=solutions for staff)"
 	@echo "make lectures run the solved walkthroughs into a static site, build/lectures/"
 	@echo "make grade    grade every submission in COURSE/submitted/ (GRADE_ARGS='--jobs 4 ...')"
+	@echo "make gradescope  dist/gradescope/autograder.zip for Gradescope (GRADESCOPE_ARGS='--assignment ID')"
 	@echo "make bench    benchmarks: class grading against plain nbgrader, notebook and import times"
 
 $(STAMP): pyproject.toml
@@ -43,6 +44,9 @@ test: lint
 
 grade: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grade --course $(COURSE) $(GRADE_ARGS)
+
+gradescope: $(STAMP)
+	$(PY) -m gradertests.gradescope build $(GRADESCOPE_ARGS)
 
 bench: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench_grading $(BENCH_ARGS)

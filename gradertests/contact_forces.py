@@ -22,8 +22,7 @@ from __future__ import annotations
 import cvxpy as cp
 import numpy as np
 
-from gradertests.friction_cones import as_verdict
-from gradertests.harness import Case, Check, Outcome, run
+from gradertests.harness import Case, Check, Outcome, as_verdict, run
 from gradertests.reference.contact_forces import (
     closure_margin,
     grasp_map,
@@ -293,8 +292,8 @@ def closure_cases(seed: int) -> list[Case]:
     raise RuntimeError("could not make enough clear random grasps")
 
 
-def judge_closure(case: Case, outcome: Outcome) -> str | None:
-    """Judge one is_force_closure outcome on a grasp whose verdict is clear."""
+def judge_verdict(case: Case, outcome: Outcome) -> str | None:
+    """Judge a force-closure verdict (of either test) on a grasp whose verdict is clear."""
     if outcome.raised:
         return f"raised {outcome.describe_error()}"
     verdict = as_verdict(outcome.value)
@@ -305,7 +304,7 @@ def judge_closure(case: Case, outcome: Outcome) -> str | None:
     return None
 
 
-IS_FORCE_CLOSURE = Check("is_force_closure", closure_cases, judge_closure)
+IS_FORCE_CLOSURE = Check("is_force_closure", closure_cases, judge_verdict)
 
 
 def check_is_force_closure(is_force_closure, seed: int) -> None:
@@ -374,19 +373,7 @@ def pair_cases(seed: int) -> list[Case]:
     return cases
 
 
-def judge_pair(case: Case, outcome: Outcome) -> str | None:
-    """Judge one two_soft_finger_force_closure outcome on a pair with a clear verdict."""
-    if outcome.raised:
-        return f"raised {outcome.describe_error()}"
-    verdict = as_verdict(outcome.value)
-    if verdict is None:
-        return f"should return True or False, got {type(outcome.value).__name__}"
-    if verdict != case.data["expected"]:
-        return "says force closure where there is none" if verdict else "misses force closure"
-    return None
-
-
-TWO_SOFT_FINGER_FORCE_CLOSURE = Check("two_soft_finger_force_closure", pair_cases, judge_pair)
+TWO_SOFT_FINGER_FORCE_CLOSURE = Check("two_soft_finger_force_closure", pair_cases, judge_verdict)
 
 
 def check_two_soft_finger_force_closure(two_soft_finger_force_closure, seed: int) -> None:

@@ -60,7 +60,7 @@ def score_table(scores: dict[str, dict[str, dict[str, CellScore]]]) -> str:
             top = sum(c.max_score for c in cells.values() if c.max_score > 0)
             pending = sum(c.max_score for c in cells.values() if c.needs_manual_grade)
             earned, possible = earned + got, possible + top
-            row.append(f"{got:g}/{top:g}" + (f" (+{pending:g} by hand)" if pending else ""))
+            row.append(f"{got:g}/{top:g}" + (f" ({pending:g} to grade by hand)" if pending else ""))
         rows.append(row + [f"{earned:g}/{possible:g}"])
     widths = [max(len(r[i]) for r in [header] + rows) for i in range(len(header))]
     lines = [

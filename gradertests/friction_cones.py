@@ -15,7 +15,7 @@ import inspect
 
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, bind, run
+from gradertests.harness import Case, Check, Outcome, as_verdict, bind, run
 from gradertests.reference.friction_cones import (
     edge_angles,
     in_friction_cone,
@@ -28,15 +28,6 @@ __all__ = ["check_in_friction_cone", "check_pyramid_edges", "check_soft_finger_e
 
 EDGE_TOL = 1e-9
 ERROR = "error"
-
-
-def as_verdict(value: object) -> bool | None:
-    """A returned True/False (numpy booleans arrive as 0-d arrays of 0.0 or 1.0), else None."""
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, np.ndarray) and value.shape == () and float(value) in (0.0, 1.0):
-        return bool(value)
-    return None
 
 
 def _array(outcome: Outcome, shape: tuple[int, int]) -> tuple[np.ndarray | None, str | None]:

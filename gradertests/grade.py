@@ -226,10 +226,13 @@ class SandboxPool:
             env=env,
         )
         self.reader = LineReader(self.process.stdout.fileno())
-        if not self.reader.lines(timeout=300):
-            raise RuntimeError("the sandbox zygote did not start (see its stderr above)")
+        self.ready = False
 
     def submit(self, job: dict) -> None:
+        if not self.ready:  # the zygote warms up while the first submissions are prepared
+            if not self.reader.lines(timeout=300):
+                raise RuntimeError("the sandbox zygote did not start (see its stderr above)")
+            self.ready = True
         self.process.stdin.write(json.dumps(job) + "\n")
         self.process.stdin.flush()
 
@@ -519,21 +522,27 @@ def grade(
                 record.unlink()
     sanitizers, recorders = _preprocessors(config, SANITIZE), _preprocessors(config, RECORDERS)
     records: dict[str, dict[str, dict]] = {a: {} for a in assignments}
-    todo: deque[Job] = deque()
+    pending = deque()
     for assignment in assignments:
         _ensure_assignment(course, assignment)
-        for student in _submissions(course, assignment):
-            prepared = _prepare(course, config, assignment, student, sanitizers)
-            if isinstance(prepared, Job):
-                todo.append(prepared)
-            elif not prepared.get("skipped"):
-                target = course.path("autograded", assignment, student).parent
-                target.mkdir(parents=True, exist_ok=True)
-                (target / RECORD).write_text(json.dumps(prepared, indent=1))
-    progress = Progress(len(todo))
-    graded = list(todo)
+        pending.extend((assignment, student) for student in _submissions(course, assignment))
+
+    def prepare(assignment: str, student: str) -> Job | None:
+        """Sanitize one submission for the sandbox, or record it at once if it cannot run."""
+        prepared = _prepare(course, config, assignment, student, sanitizers)
+        if isinstance(prepared, Job):
+            return prepared
+        if not prepared.get("skipped"):
+            target = course.path("autograded", assignment, student).parent
+            target.mkdir(parents=True, exist_ok=True)
+            (target / RECORD).write_text(json.dumps(prepared, indent=1))
+        return None
+
+    progress = Progress(len(pending))
     with tempfile.TemporaryDirectory(prefix="graspkit-grade-") as scratch:
-        _run_all(course, todo, jobs, limits, Path(scratch), recorders, progress)
+        graded = _run_all(
+            course, pending, prepare, jobs, limits, Path(scratch), recorders, progress
+        )
     for assignment in assignments:
         for student in _submissions(course, assignment):
             record = course.path("autograded", assignment, student).parent / RECORD
@@ -542,7 +551,7 @@ def grade(
         if feedback:
             fresh = [job.student for job in graded if job.assignment == assignment]
             _generate_feedback(course, config, assignment, fresh, jobs)
-    course.export_grades(course.root / "grades.csv")
+    _export_grades(course, config)
     from gradertests.report import write_report
 
     for assignment in assignments:
@@ -550,16 +559,32 @@ def grade(
     return records
 
 
-def _feedback_one(args: tuple) -> None:
+def _export_grades(course: Course, config) -> Path:
+    """Write ``grades.csv`` at the course root with nbgrader's CSV exporter, in process."""
+    from nbgrader.api import Gradebook
+    from nbgrader.plugins import CsvExportPlugin
+
+    target = course.root / "grades.csv"
+    exporter = CsvExportPlugin(config=config)
+    exporter.to = str(target)
+    with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
+        exporter.export(gradebook)
+    return target
+
+
+def _feedback_for(args: tuple) -> None:
+    """Run nbgrader's feedback converter, made once, for each student of a chunk."""
     from nbgrader.converters import GenerateFeedback
     from nbgrader.coursedir import CourseDirectory
 
-    root, config, assignment, student = args
+    root, config, assignment, students = args
     coursedir = CourseDirectory(config=config, root=root)
-    coursedir.assignment_id, coursedir.student_id = assignment, student
+    coursedir.assignment_id = assignment
     converter = GenerateFeedback(coursedir=coursedir, config=config)
     converter.force = True
-    converter.start()
+    for student in students:
+        coursedir.student_id = student
+        converter.start()
 
 
 def _generate_feedback(course: Course, config, assignment: str, students: list[str], jobs: int):
@@ -572,13 +597,15 @@ def _generate_feedback(course: Course, config, assignment: str, students: list[s
 
     import nbgrader.converters  # noqa: F401  (imported once, before the workers fork)
 
-    work = [(str(course.root), config, assignment, student) for student in students]
+    workers = max(1, min(jobs, len(students) // 4))
+    chunks = [students[i::workers] for i in range(workers)]
+    work = [(str(course.root), config, assignment, chunk) for chunk in chunks if chunk]
     if len(work) <= 1:
         for item in work:
-            _feedback_one(item)
+            _feedback_for(item)
         return
-    with multiprocessing.get_context("fork").Pool(min(jobs, len(work))) as pool:
-        pool.map(_feedback_one, work, chunksize=max(1, len(work) // (4 * jobs)))
+    with multiprocessing.get_context("fork").Pool(len(work)) as pool:
+        pool.map(_feedback_for, work)
 
 
 def _hidden_paths(course: Course) -> tuple[list[str], list[str]]:
@@ -595,10 +622,17 @@ def _hidden_paths(course: Course) -> tuple[list[str], list[str]]:
 
 
 def _run_all(
-    course, todo: deque, jobs: int, limits: Limits, scratch: Path, recorders, progress
-) -> None:
+    course, todo: deque, prepare, jobs: int, limits: Limits, scratch: Path, recorders, progress
+) -> list[Job]:
+    """Prepare, run and record every pending submission, ``jobs`` at a time.
+
+    ``todo`` holds ``(assignment, student)`` pairs still to prepare (preparing is done
+    here, while the children of earlier ones run) and jobs to run again after a crash.
+    Returns the jobs recorded.
+    """
+    graded: list[Job] = []
     if not todo:
-        return
+        return graded
     pool = SandboxPool()
     hide, hide_roots = _hidden_paths(course)
     running: dict[str, _Attempt] = {}
@@ -608,6 +642,11 @@ def _run_all(
         while todo or running:
             while todo and len(running) < jobs:
                 job = todo.popleft()
+                if not isinstance(job, Job):
+                    job = prepare(*job)
+                    if job is None:
+                        progress.step()
+                        continue
                 counter += 1
                 attempt_id = f"{counter:05d}-{job.student}"
                 workdir = _private_workdir(scratch)
@@ -643,6 +682,7 @@ def _run_all(
                         todo.appendleft(attempt.job)
                     else:
                         _record(course, attempt.job, recorders)
+                        graded.append(attempt.job)
                         progress.step()
             now = time.monotonic()
             for attempt in running.values():
@@ -659,6 +699,7 @@ def _run_all(
                     _kill(attempt.pid)
     finally:
         pool.close()
+    return graded
 
 
 def _private_workdir(scratch: Path) -> Path:

@@ -38,6 +38,7 @@ __all__ = [
     "verdict_of",
     "run",
     "as_result",
+    "as_verdict",
     "bind",
     "outcome_to_wire",
     "outcome_from_wire",
@@ -135,6 +136,15 @@ def as_result(value: Any) -> Any:
     except (TypeError, ValueError):
         return value
     return array
+
+
+def as_verdict(value: object) -> bool | None:
+    """A returned True/False (numpy booleans arrive as 0-d arrays of 0.0 or 1.0), else None."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, np.ndarray) and value.shape == () and float(value) in (0.0, 1.0):
+        return bool(value)
+    return None
 
 
 def _call(func: Callable[..., Any], args: tuple, kwargs: dict) -> Outcome:

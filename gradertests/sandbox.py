@@ -126,6 +126,26 @@ def _hide_paths(paths: list[str]) -> bool:
     return True
 
 
+def _read_only_world(tmp_mb: int) -> bool:
+    """Remount every file system read-only in this namespace; give the child a fresh /tmp.
+
+    Without it a child, still uid 0, could write into site-packages or the standard
+    library and so run code in the grading process later.
+    """
+    libc = _libc()
+    remount = 32 | _MS_BIND | _MS_RDONLY  # MS_REMOUNT | MS_BIND | MS_RDONLY
+    points = []
+    for line in Path("/proc/self/mountinfo").read_text().splitlines():
+        point = line.split()[4]
+        if not point.startswith(("/proc", "/sys", "/dev")):
+            points.append(point)
+    for point in points:
+        if libc.mount(None, os.fsencode(point), None, remount, None) != 0 and point == "/":
+            return False
+    size = f"size={4 * tmp_mb}m,mode=1777".encode()
+    return libc.mount(b"none", b"/tmp", b"tmpfs", 0, size) == 0
+
+
 def _drop_capabilities() -> bool:
     """Give up every capability (root stays uid 0 but cannot undo the mounts or exceed limits)."""
     libc = _libc()
@@ -160,10 +180,18 @@ def _isolate(job: dict) -> list[str]:
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     active.append("limits")
     workdir = job["workdir"]
-    os.chdir(workdir)  # before hiding: the working directory stays reachable through cwd
+    os.chdir(workdir)
     if os.geteuid() == 0:
+        files = {name: Path(workdir, name).read_bytes() for name in os.listdir(workdir)}
         if _hide_paths(job["hide"] + [os.path.dirname(workdir)]):
             active.append("hidden-paths")
+            if _read_only_world(job["limits"]["file_mb"]):
+                active.append("read-only")
+                os.makedirs("/tmp/submission")
+                for name, content in files.items():
+                    Path("/tmp/submission", name).write_bytes(content)
+                os.chdir("/tmp/submission")
+                workdir = "/tmp/submission"
         if _drop_capabilities():
             active.append("no-capabilities")
     for name in [m for m in sys.modules if m == "gradertests" or m.startswith("gradertests.")]:

@@ -130,6 +130,17 @@ def test_submissions_are_never_modified_and_a_report_is_written(hostile_class):
 
 
 @pytest.mark.xdist_group("hostile")
+def test_student_code_cannot_write_outside_its_scratch_folder(hostile_class):
+    import numpy
+
+    import graspkit
+
+    for folder in (numpy.__file__, graspkit.__file__):
+        planted = os.path.join(os.path.dirname(folder), "graspkit_planted.py")
+        assert not os.path.exists(planted), f"a submission wrote {planted}"
+
+
+@pytest.mark.xdist_group("hostile")
 def test_grading_again_changes_nothing(hostile_class):
     course, records, scores, cells, before, _ = hostile_class
     again = grade(course.root, [ASSIGNMENT], jobs=2, limits=LIMITS)[ASSIGNMENT]
