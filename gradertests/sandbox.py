@@ -31,6 +31,7 @@ import resource
 import select
 import signal
 import sys
+import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -126,11 +127,12 @@ def _hide_paths(paths: list[str]) -> bool:
     return True
 
 
-def _read_only_world(tmp_mb: int) -> bool:
-    """Remount every file system read-only in this namespace; give the child a fresh /tmp.
+def _read_only_world(scratch: str, size_mb: int) -> bool:
+    """Remount every file system read-only in this namespace; give the child a fresh scratch.
 
     Without it a child, still uid 0, could write into site-packages or the standard
-    library and so run code in the grading process later.
+    library and so run code in the grading process later. ``scratch`` (the folder of
+    every child's working directory) is covered by a new, empty, writable tmpfs.
     """
     libc = _libc()
     remount = 32 | _MS_BIND | _MS_RDONLY  # MS_REMOUNT | MS_BIND | MS_RDONLY
@@ -142,8 +144,8 @@ def _read_only_world(tmp_mb: int) -> bool:
     for point in points:
         if libc.mount(None, os.fsencode(point), None, remount, None) != 0 and point == "/":
             return False
-    size = f"size={4 * tmp_mb}m,mode=1777".encode()
-    return libc.mount(b"none", b"/tmp", b"tmpfs", 0, size) == 0
+    size = f"size={4 * size_mb}m,mode=700".encode()
+    return libc.mount(b"none", os.fsencode(scratch), b"tmpfs", 0, size) == 0
 
 
 def _drop_capabilities() -> bool:
@@ -183,15 +185,20 @@ def _isolate(job: dict) -> list[str]:
     os.chdir(workdir)
     if os.geteuid() == 0:
         files = {name: Path(workdir, name).read_bytes() for name in os.listdir(workdir)}
-        if _hide_paths(job["hide"] + [os.path.dirname(workdir)]):
+        scratch = os.path.dirname(workdir)
+        if _hide_paths(job["hide"]):
             active.append("hidden-paths")
-            if _read_only_world(job["limits"]["file_mb"]):
+            if _read_only_world(scratch, job["limits"]["file_mb"]):
                 active.append("read-only")
-                os.makedirs("/tmp/submission")
+                workdir = os.path.join(scratch, "submission")
+                os.makedirs(workdir)
                 for name, content in files.items():
-                    Path("/tmp/submission", name).write_bytes(content)
-                os.chdir("/tmp/submission")
-                workdir = "/tmp/submission"
+                    Path(workdir, name).write_bytes(content)
+                os.chdir(workdir)
+                tempfile.tempdir = workdir
+                os.environ["TMPDIR"] = workdir
+            else:
+                _hide_paths([scratch])  # the other children's folders, at least
         if _drop_capabilities():
             active.append("no-capabilities")
     for name in [m for m in sys.modules if m == "gradertests" or m.startswith("gradertests.")]:
