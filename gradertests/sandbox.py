@@ -195,8 +195,10 @@ def _isolate(job: dict) -> list[str]:
                 for name, content in files.items():
                     Path(workdir, name).write_bytes(content)
                 os.chdir(workdir)
-                tempfile.tempdir = workdir
-                os.environ["TMPDIR"] = workdir
+                # Relative, so that temporary files resolve through the working directory
+                # even where a folder above it is closed to the child (Gradescope's lock).
+                tempfile.tempdir = "."
+                os.environ["TMPDIR"] = "."
             else:
                 _hide_paths([scratch])  # the other children's folders, at least
         if _drop_capabilities():
