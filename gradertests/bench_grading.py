@@ -32,11 +32,10 @@ from pathlib import Path
 import nbformat
 
 from gradertests.course import REPO_ROOT, Course, present_assignments
-from gradertests.demo import graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT as HOSTILE_ASSIGNMENT
 from gradertests.fixtures.hostile import HOSTILE
-from gradertests.submissions import Submission, build_submission
+from gradertests.submissions import Submission, build_submission, graded_test_cells
 
 __all__ = ["synthetic_class", "main"]
 

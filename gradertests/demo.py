@@ -16,20 +16,9 @@ import nbformat
 
 from gradertests.course import REPO_ROOT, CellScore, Course, present_assignments
 from gradertests.fixtures import sample_class
-from gradertests.submissions import build_submission
+from gradertests.submissions import build_submission, graded_test_cells
 
 __all__ = ["grade_class", "score_table", "main"]
-
-
-def graded_test_cells(notebook: nbformat.NotebookNode) -> frozenset[str]:
-    """The autograded test cells of a notebook that carry points."""
-    return frozenset(
-        cell.metadata["nbgrader"]["grade_id"]
-        for cell in notebook.cells
-        if cell.metadata.get("nbgrader", {}).get("grade")
-        and not cell.metadata["nbgrader"].get("solution")
-        and cell.metadata["nbgrader"].get("points", 0) > 0
-    )
 
 
 def grade_class(course: Course, assignment: str, submissions) -> dict[str, dict[str, CellScore]]:

@@ -143,8 +143,15 @@ def _fingerprint(*parts: bytes) -> str:
     return digest.hexdigest()
 
 
-def _grader_sources(topic: str) -> bytes:
-    files = [REPO_ROOT / "gradertests" / f"{topic}.py", REPO_ROOT / "gradertests" / "harness.py"]
+@functools.cache
+def _grading_inputs(solution: Path, topic: str) -> bytes:
+    """What a grade depends on besides the submission: the source notebook and the checks.
+
+    Read once per run and assignment, not once per submission.
+    """
+    grader = REPO_ROOT / "gradertests"
+    files = [solution, grader / f"{topic}.py", grader / "reference" / f"{topic}.py"]
+    files += [grader / "harness.py"]
     return b"".join(path.read_bytes() for path in files if path.exists())
 
 
@@ -472,8 +479,8 @@ def _zero_unreadable(course: Course, assignment: str, student: str, reason: str)
 def _prepare(course: Course, config, assignment: str, student: str, sanitizers) -> Job | dict:
     path = course.path("submitted", assignment, student)
     raw = path.read_bytes()
-    solution = course.path("solutions", assignment).read_bytes()
-    fingerprint = _fingerprint(raw, solution, _grader_sources(topic_of(assignment)))
+    inputs = _grading_inputs(course.path("solutions", assignment), topic_of(assignment))
+    fingerprint = _fingerprint(raw, inputs)
     record = course.path("autograded", assignment, student).parent / RECORD
     if record.exists() and json.loads(record.read_text()).get("fingerprint") == fingerprint:
         return {"skipped": True}

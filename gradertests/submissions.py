@@ -17,7 +17,13 @@ from pathlib import Path
 
 import nbformat
 
-__all__ = ["Submission", "solution_answers", "build_submission", "answer_namespace"]
+__all__ = [
+    "Submission",
+    "graded_test_cells",
+    "solution_answers",
+    "build_submission",
+    "answer_namespace",
+]
 
 _MARKER = re.compile(r"^\s*### (BEGIN|END) SOLUTION\s*$")
 _RUBRIC = re.compile(r"^\s*---\s*$\n^\*\*Rubric", re.M)
@@ -55,6 +61,17 @@ def _grade_id(cell: nbformat.NotebookNode) -> str | None:
 
 def _is_answer(cell: nbformat.NotebookNode) -> bool:
     return bool(cell.metadata.get("nbgrader", {}).get("solution"))
+
+
+def graded_test_cells(notebook: nbformat.NotebookNode) -> frozenset[str]:
+    """The autograded test cells of a notebook that carry points."""
+    return frozenset(
+        cell.metadata["nbgrader"]["grade_id"]
+        for cell in notebook.cells
+        if cell.metadata.get("nbgrader", {}).get("grade")
+        and not cell.metadata["nbgrader"].get("solution")
+        and cell.metadata["nbgrader"].get("points", 0) > 0
+    )
 
 
 def solution_answers(solution: nbformat.NotebookNode) -> dict[str, str]:

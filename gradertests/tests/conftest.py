@@ -15,9 +15,9 @@ import nbformat
 import pytest
 
 from gradertests.course import REPO_ROOT, CellScore, Course, present_assignments
-from gradertests.demo import grade_class, graded_test_cells
+from gradertests.demo import grade_class
 from gradertests.fixtures import class_of
-from gradertests.submissions import Submission
+from gradertests.submissions import Submission, graded_test_cells
 
 ASSIGNMENTS = present_assignments()
 

@@ -16,11 +16,10 @@ import nbformat
 import pytest
 
 from gradertests.course import REPO_ROOT, Course
-from gradertests.demo import graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE
 from gradertests.grade import RECORD, Limits, Progress, grade
-from gradertests.submissions import build_submission
+from gradertests.submissions import build_submission, graded_test_cells
 from gradertests.tests.conftest import assignment_params
 
 LIMITS = Limits(cell_seconds=5, notebook_seconds=120, memory_mb=1024)

@@ -23,7 +23,6 @@ import nbformat
 import pytest
 
 from gradertests.course import REPO_ROOT, present_assignments
-from gradertests.demo import graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.gradescope import (
     SubmissionProblem,
@@ -31,7 +30,7 @@ from gradertests.gradescope import (
     build,
     identify,
 )
-from gradertests.submissions import build_submission
+from gradertests.submissions import build_submission, graded_test_cells
 
 pytestmark = pytest.mark.xdist_group("gradescope")
 
