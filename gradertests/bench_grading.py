@@ -22,6 +22,7 @@ A benchmark, not a test: nothing here asserts on time.
 from __future__ import annotations
 
 import argparse
+import json
 import resource
 import subprocess
 import sys
@@ -35,6 +36,7 @@ from gradertests.course import REPO_ROOT, Course, present_assignments
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT as HOSTILE_ASSIGNMENT
 from gradertests.fixtures.hostile import HOSTILE
+from gradertests.grade import RECORD
 from gradertests.submissions import Submission, build_submission, graded_test_cells
 
 __all__ = ["synthetic_class", "main"]
@@ -71,10 +73,16 @@ def _populate(course: Course, classes: dict[str, dict[str, Submission]]) -> None
 
 
 def _timed(command: list[str], course: Course) -> tuple[float, float, int]:
-    """Wall seconds, core-seconds (all descendants) and exit code of ``command``."""
+    """Wall seconds, core-seconds (all descendants) and exit code of ``command``.
+
+    The kernels draw figures with matplotlib's inline backend, as when staff run
+    nbgrader from a shell (and as ``make grade`` does).
+    """
+    env = course.environment()
+    env.pop("MPLBACKEND", None)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.monotonic()
-    result = subprocess.run(command, cwd=course.root, env=course.environment(), capture_output=True)
+    result = subprocess.run(command, cwd=course.root, env=env, capture_output=True)
     wall = time.monotonic() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -86,6 +94,12 @@ def _per_cell(course: Course, assignment: str) -> dict[str, dict[str, tuple]]:
         student: {name: (s.score, s.max_score) for name, s in cells.items()}
         for student, cells in course.scores(assignment).items()
     }
+
+
+def _cells_core_seconds(course: Course) -> float:
+    """Core-seconds the sandbox children spent running the students' notebooks (records)."""
+    records = (course.root / "autograded").glob(f"*/*/{RECORD}")
+    return sum(json.loads(path.read_text()).get("cpu_seconds", 0.0) for path in records)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -116,6 +130,7 @@ def main(argv: list[str] | None = None) -> None:
             grade += ["--jobs", str(args.jobs)]
         fast_wall, fast_cpu, code = _timed(grade + assignments, fast)
         print(f"  make grade: {fast_wall:.1f} s (exit {code})")
+        cells_cpu = _cells_core_seconds(fast)
         mismatches = []
         for assignment, submissions in classes.items():
             serial, mine = _per_cell(plain, assignment), _per_cell(fast, assignment)
@@ -130,6 +145,10 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"make grade (autograde, feedback, grades.csv, report): {fast_wall:.1f} s wall, "
         f"{fast_cpu / notebooks:.2f} core-s per notebook"
+    )
+    print(
+        f"  of which running the students' cells (the same work under both graders): "
+        f"{cells_cpu / notebooks:.2f} core-s per notebook"
     )
     print(f"autograde alone against make grade: {autograde_wall / fast_wall:.1f}x")
     if mismatches:

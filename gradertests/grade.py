@@ -75,6 +75,7 @@ class Limits:
     file_mb: int = 64
     output_kb_per_cell: int = 256
     output_kb_per_notebook: int = 2048
+    display_mb_per_notebook: int = 32
 
 
 @dataclass
@@ -102,6 +103,7 @@ class Job:
     results: dict[int, dict] = field(default_factory=dict)
     protections: list[str] = field(default_factory=list)
     restarts: int = 0
+    cpu_seconds: float = 0.0
     stopped: str | None = None
     grader_error: str = ""
 
@@ -219,7 +221,6 @@ class SandboxPool:
         env = dict(os.environ)
         env.update(
             PYTHONPATH=str(REPO_ROOT),
-            MPLBACKEND="Agg",
             OPENBLAS_NUM_THREADS="1",
             OMP_NUM_THREADS="1",
             MKL_NUM_THREADS="1",
@@ -393,6 +394,7 @@ def _record(course: Course, job: Job, recorders: list) -> dict:
         "limits": limits,
         "protections": job.protections,
         "restarts": job.restarts,
+        "cpu_seconds": round(job.cpu_seconds, 3),
     }
     if job.grader_error:
         record["grader_error"] = job.grader_error
@@ -579,15 +581,41 @@ def _export_grades(course: Course, config) -> Path:
     return target
 
 
+def _feedback_converter(coursedir, config):
+    """The feedback converter of nbgrader, its HTML exporter built once instead of per student.
+
+    ``BaseConverter.start`` makes a new exporter, and so compiles the feedback templates
+    again, for every student; the rest of ``start`` is nbgrader's, unchanged.
+    """
+    from nbgrader.converters import GenerateFeedback
+
+    class FeedbackConverter(GenerateFeedback):
+        ready = False
+
+        def start(self) -> None:
+            if not self.ready:
+                super().start()
+                self.ready = True
+                return
+            self.init_notebooks()
+            here = os.getcwd()
+            os.chdir(self.coursedir.root)
+            try:
+                self.convert_notebooks()
+            finally:
+                os.chdir(here)
+
+    return FeedbackConverter(coursedir=coursedir, config=config)
+
+
 def _feedback_for(args: tuple) -> None:
     """Run nbgrader's feedback converter, made once, for each student of a chunk."""
-    from nbgrader.converters import GenerateFeedback
     from nbgrader.coursedir import CourseDirectory
 
     root, config, assignment, students = args
     coursedir = CourseDirectory(config=config, root=root)
     coursedir.assignment_id = assignment
-    converter = GenerateFeedback(coursedir=coursedir, config=config)
+    converter = _feedback_converter(coursedir, config)
     converter.force = True
     for student in students:
         coursedir.student_id = student
@@ -684,6 +712,7 @@ def _run_all(
                     by_pid[event["pid"]] = event["id"]
                 elif event["event"] == "exited":
                     del running[event["id"]]
+                    attempt.job.cpu_seconds += event.get("cpu_seconds", 0.0)
                     finished = _absorb(attempt, _read_events(attempt))
                     if _retry(attempt, finished):
                         todo.appendleft(attempt.job)

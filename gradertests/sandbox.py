@@ -5,8 +5,9 @@
 on stdin, one JSON line each. For every job it forks a child that:
 
 1. cuts itself off: a new session, no inherited stdin/stdout, resource limits
-   (address space, file size, processes), and, when run as root, a private mount
-   namespace in which the grader's folders are hidden, then gives up every capability;
+   (address space, file size), and, when run as root, its own PID namespace (it cannot
+   signal the grader) and a private mount namespace in which the grader's folders are
+   hidden and every file system is read-only, then gives up every capability;
 2. runs the notebook's code cells in an in-process IPython shell, in a scratch working
    directory that holds the submission alone, with a time limit per cell and an
    output limit per cell and per notebook;
@@ -39,6 +40,7 @@ from pathlib import Path
 __all__ = ["CellTimeout", "OutputLimit", "run_job", "main"]
 
 _CLONE_NEWNS, _MS_REC, _MS_PRIVATE, _MS_BIND, _MS_RDONLY = 0x20000, 16384, 1 << 18, 4096, 1
+_CLONE_NEWPID, _MS_NOSUID, _MS_NODEV, _MS_NOEXEC, _PR_SET_PDEATHSIG = 0x20000000, 2, 4, 8, 1
 
 
 class LineReader:
@@ -71,12 +73,18 @@ class OutputLimit(BaseException):
 # --- warming up ----------------------------------------------------------------------
 
 
+INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
+
+
 def warm_up() -> None:
-    """Import what notebooks use, so that every forked child starts with it loaded."""
-    os.environ.setdefault("MPLBACKEND", "Agg")
+    """Import what notebooks use, so that every forked child starts with it loaded.
+
+    Figures are drawn as in a Jupyter kernel: matplotlib's inline backend, so a
+    graded notebook carries the student's plots, as under ``nbgrader autograde``.
+    """
+    os.environ["MPLBACKEND"] = INLINE_BACKEND
     import cvxpy  # noqa: F401
     import IPython.core.interactiveshell  # noqa: F401
-    import matplotlib.pyplot  # noqa: F401
     import numpy  # noqa: F401
     import scipy.linalg  # noqa: F401
     import scipy.optimize  # noqa: F401
@@ -94,10 +102,32 @@ def warm_up() -> None:
 
     config = Config()
     config.HistoryManager.hist_file = ":memory:"
-    InteractiveShell.instance(config=config, colors="nocolor")
+    shell = InteractiveShell.instance(config=config, colors="nocolor")
+    shell.enable_gui = lambda gui=None: None  # inline figures need no event loop (ipykernel)
+    shell.enable_matplotlib("inline")
+    import matplotlib.pyplot  # noqa: F401
+
+    _draw_once()
     x = cp.Variable(2)  # the first solve of each kind loads solver code
     cp.Problem(cp.Minimize(cp.sum_squares(x)), [x >= 1]).solve()
     cp.Problem(cp.Minimize(cp.sum(x)), [x >= 1]).solve()
+
+
+def _draw_once() -> None:
+    """Draw one throw-away figure, so fonts and renderer caches are loaded before the fork."""
+    import matplotlib.pyplot as plt
+    from IPython.core.pylabtools import print_figure
+
+    fig = plt.figure()
+    flat, solid = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2, projection="3d")
+    flat.plot([0, 1], [0, 1], label=r"$\mu \cos(\pi / n)$")
+    flat.fill([0, 1, 0], [0, 0, 1], alpha=0.3)
+    flat.legend()
+    flat.set(title="title", xlabel="x", ylabel="y")
+    solid.quiver(0, 0, 0, 1, 1, 1)
+    solid.text(0, 0, 0, "C1")
+    print_figure(fig, "png", bbox_inches="tight")
+    plt.close(fig)
 
 
 # --- the child: isolation -------------------------------------------------------------
@@ -105,6 +135,31 @@ def warm_up() -> None:
 
 def _libc() -> ctypes.CDLL:
     return ctypes.CDLL(None, use_errno=True)
+
+
+def _enter_pid_namespace() -> bool:
+    """Become process 1 of a new PID namespace; the process that forks it only waits.
+
+    In its own PID namespace the child cannot name, so cannot signal, the grader, the
+    zygote or the other children, and whatever it starts ends when it ends. Its parent
+    stays behind in the zygote's namespace and exits with its status; if the parent is
+    killed (the grader's time limit), the kernel kills the child too.
+    """
+    if _libc().unshare(_CLONE_NEWPID) != 0:
+        return False
+    pid = os.fork()
+    if pid == 0:
+        _libc().prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        return True
+    _, status = os.waitpid(pid, 0)
+    code = os.waitstatus_to_exitcode(status)
+    os._exit(code if code >= 0 else 128 - code)
+
+
+def _mount_own_proc() -> bool:
+    """A /proc of the child's own PID namespace: the grader's processes are not listed."""
+    flags = _MS_NOSUID | _MS_NODEV | _MS_NOEXEC
+    return _libc().mount(b"proc", b"/proc", b"proc", flags, None) == 0
 
 
 def _hide_paths(paths: list[str]) -> bool:
@@ -173,6 +228,7 @@ def _isolate(job: dict) -> list[str]:
     devnull = os.open(os.devnull, os.O_RDWR)
     for fd in (0, 1, 2):
         os.dup2(devnull, fd)
+    own_pids = os.geteuid() == 0 and _enter_pid_namespace()
     limits = job["limits"]
     vm_kb = _vm_size_kb()
     address_space = (vm_kb + limits["memory_mb"] * 1024) * 1024
@@ -181,6 +237,8 @@ def _isolate(job: dict) -> list[str]:
     resource.setrlimit(resource.RLIMIT_FSIZE, (size, size))
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     active.append("limits")
+    if own_pids:
+        active.append("own-pids")
     workdir = job["workdir"]
     os.chdir(workdir)
     if os.geteuid() == 0:
@@ -188,6 +246,8 @@ def _isolate(job: dict) -> list[str]:
         scratch = os.path.dirname(workdir)
         if _hide_paths(job["hide"]):
             active.append("hidden-paths")
+            if own_pids:
+                _mount_own_proc()
             if _read_only_world(scratch, job["limits"]["file_mb"]):
                 active.append("read-only")
                 workdir = os.path.join(scratch, "submission")
@@ -241,7 +301,8 @@ class _Run:
     def __init__(self, limits: dict) -> None:
         self.cell_bytes = limits["output_kb_per_cell"] * 1024
         self.notebook_bytes = limits["output_kb_per_notebook"] * 1024
-        self.total = 0
+        self.display_bytes = limits["display_mb_per_notebook"] * 1024 * 1024
+        self.total = self.displayed = 0
         self.start_cell()
 
     def start_cell(self) -> None:
@@ -269,6 +330,14 @@ class _Run:
             self.outputs.append({"output_type": "stream", "name": name, "text": text})
 
     def add(self, output: dict) -> None:
+        """Keep a rich output (a figure, a result); figures count against their own budget."""
+        if self.limit == "output":
+            return
+        self.displayed += sum(len(str(value)) for value in output.get("data", {}).values())
+        if self.displayed > self.display_bytes:
+            self.limit = "output"
+            self._append_stream("stderr", "[display limit reached]\n")
+            raise OutputLimit("the notebook displayed more than its output limit")
         self.outputs.append(output)
 
 
@@ -428,12 +497,14 @@ def main() -> None:
         if reader.closed:
             time.sleep(0.02)
         while children:
-            pid, status = os.waitpid(-1, os.WNOHANG)
+            pid, status, usage = os.wait4(-1, os.WNOHANG)
             if pid == 0:
                 break
             job_id = children.pop(pid, None)
             code = os.waitstatus_to_exitcode(status)
-            out.write(json.dumps({"event": "exited", "id": job_id, "code": code}) + "\n")
+            cpu = round(usage.ru_utime + usage.ru_stime, 3)
+            event = {"event": "exited", "id": job_id, "code": code, "cpu_seconds": cpu}
+            out.write(json.dumps(event) + "\n")
             out.flush()
 
 
