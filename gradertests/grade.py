@@ -10,8 +10,9 @@ Every submission in ``submitted/<student>/<assignment>/`` goes through the steps
    the gradebook, that is from ``solutions/``; deleted ones are put back) and
    ``CheckCellMetadata``;
 2. *execute* (in a forked child of the warm :mod:`gradertests.sandbox` zygote, several
-   at once): code cells run in an in-process IPython shell; a hidden test cell only
-   calls the student's function on the check's cases;
+   at once): code cells run in an in-process IPython shell, figures drawn inline as in
+   a Jupyter kernel; a hidden test cell only calls the student's function on the
+   check's cases;
 3. *judge* (here): each hidden cell's outcomes are judged by the check's pure judge,
    and its output is the pass line or the one-sentence reason on stderr, exactly what
    the in-kernel check prints under plain ``nbgrader autograde``;

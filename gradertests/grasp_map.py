@@ -269,7 +269,7 @@ def _own_contact_maps(calls: tuple[Call, ...], contacts, scale: float) -> list |
     for R, p, B in contacts:
         for call in calls:
             arguments = bind(_CONTACT_MAP_SIGNATURE, call)
-            if arguments is None or call.outcome.raised:
+            if arguments is None or call.outcome.raised or call.helper != "contact_grasp_map":
                 continue
             if all(
                 _same_floats(
@@ -420,21 +420,17 @@ def cube_cases(seed: int) -> list[Case]:
 
 
 def _helper_calls(outcome: Outcome) -> dict[str, list[tuple[Call, dict]]]:
-    """The recorded helper calls, told apart by their arguments.
-
-    ``contact_basis(model)`` gets one string, ``grasp_map(contacts)`` one sequence and
-    ``contact_grasp_map(R, p, B)`` three arguments.
-    """
+    """The recorded helper calls, by helper, each with its arguments bound to their names."""
+    signatures = {
+        "contact_basis": ("basis", _BASIS_SIGNATURE),
+        "grasp_map": ("grasp", _GRASP_MAP_SIGNATURE),
+        "contact_grasp_map": ("contact", _CONTACT_MAP_SIGNATURE),
+    }
     calls: dict[str, list[tuple[Call, dict]]] = {"basis": [], "grasp": [], "contact": []}
     for call in outcome.calls:
-        if (arguments := bind(_CONTACT_MAP_SIGNATURE, call)) is not None:
-            calls["contact"].append((call, arguments))
-        elif (arguments := bind(_BASIS_SIGNATURE, call)) is not None and isinstance(
-            arguments["model"], str
-        ):
-            calls["basis"].append((call, arguments))
-        elif (arguments := bind(_GRASP_MAP_SIGNATURE, call)) is not None:
-            calls["grasp"].append((call, arguments))
+        kind, signature = signatures.get(call.helper, (None, None))
+        if kind and (arguments := bind(signature, call)) is not None:
+            calls[kind].append((call, arguments))
     return calls
 
 

@@ -63,11 +63,12 @@ class Case:
 
 @dataclass(frozen=True)
 class Call:
-    """A recorded call to a helper of the student's (for example ``solve_qp``)."""
+    """A recorded call to a helper of the student's, named ``helper`` (e.g. ``solve_qp``)."""
 
     args: tuple
     kwargs: dict
     outcome: Outcome
+    helper: str = ""
 
 
 @dataclass(frozen=True)
@@ -159,8 +160,8 @@ def _call(func: Callable[..., Any], args: tuple, kwargs: dict) -> Outcome:
 class _Spy:
     """Wraps a helper of the student's and records every call made to it."""
 
-    def __init__(self, helper: Callable[..., Any]) -> None:
-        self.helper = helper
+    def __init__(self, name: str, helper: Callable[..., Any]) -> None:
+        self.name, self.helper = name, helper
         self.calls: list[Call] = []
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
@@ -168,9 +169,10 @@ class _Spy:
         try:
             value = self.helper(*args, **kwargs)
         except Exception as exc:
-            self.calls.append(Call(*record, Outcome(error=type(exc).__name__, message=str(exc))))
+            failed = Outcome(error=type(exc).__name__, message=str(exc))
+            self.calls.append(Call(*record, failed, self.name))
             raise
-        self.calls.append(Call(*record, Outcome(value=as_result(value))))
+        self.calls.append(Call(*record, Outcome(value=as_result(value)), self.name))
         return value
 
 
@@ -187,7 +189,9 @@ def evaluate(
     outcomes = []
     try:
         for case in cases:
-            spies = {name: _Spy(helper) for name, helper in originals.items() if callable(helper)}
+            spies = {
+                name: _Spy(name, helper) for name, helper in originals.items() if callable(helper)
+            }
             namespace.update(spies)
             with quiet():
                 outcome = _call(func, case.args, case.kwargs)
@@ -248,6 +252,7 @@ def outcome_to_wire(outcome: Outcome) -> dict:
         "message": outcome.message[:2000],
         "calls": [
             {
+                "helper": c.helper,
                 "args": encode(c.args),
                 "kwargs": encode(c.kwargs),
                 "outcome": outcome_to_wire(c.outcome),
@@ -263,7 +268,8 @@ def outcome_from_wire(data: dict) -> Outcome:
     for call in data.get("calls") or []:
         args, kwargs = decode(call["args"]), decode(call["kwargs"])
         if isinstance(args, tuple) and isinstance(kwargs, dict):
-            calls.append(Call(args, kwargs, outcome_from_wire(call["outcome"])))
+            helper = str(call.get("helper", ""))
+            calls.append(Call(args, kwargs, outcome_from_wire(call["outcome"]), helper))
     error = data.get("error")
     return Outcome(
         value=decode(data.get("value")),

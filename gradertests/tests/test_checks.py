@@ -63,3 +63,24 @@ def test_fixture_fails_exactly_its_checks(assignment, submission):
         assert verdict.passed != must_fail, f"{submission.summary}: {verdict.reason}"
         if must_fail:
             assert verdict.reason.startswith(f"{function}: ") and verdict.reason.endswith(".")
+
+
+def _double(x):
+    return 2 * x
+
+
+def _uses_double(x):
+    return _double(x) + 1
+
+
+def test_spied_calls_keep_the_helper_name_across_the_wire():
+    import json
+
+    from gradertests.harness import Case, evaluate, outcome_from_wire, outcome_to_wire
+
+    (outcome,) = evaluate(_uses_double, [Case("one", (3,), {})], spies=("_double",))
+    back = outcome_from_wire(json.loads(json.dumps(outcome_to_wire(outcome))))
+    assert back.value == 7
+    assert [(call.helper, call.args, call.outcome.value) for call in back.calls] == [
+        ("_double", (3,), 6)
+    ]

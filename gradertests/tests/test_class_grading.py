@@ -139,6 +139,29 @@ def test_student_code_cannot_write_outside_its_scratch_folder(hostile_class):
         assert not os.path.exists(planted), f"a submission wrote {planted}"
 
 
+def _cells_with_figures(notebook) -> list[int]:
+    return [
+        index
+        for index, cell in enumerate(notebook.cells)
+        if any("image/png" in output.get("data", {}) for output in cell.get("outputs", []))
+    ]
+
+
+@pytest.mark.xdist_group("hostile")
+def test_graded_notebooks_show_the_students_figures_as_a_kernel_does(hostile_class, monkeypatch):
+    from nbclient import NotebookClient
+
+    course = hostile_class[0]
+    submitted = course.path("submitted", ASSIGNMENT, "alex_full")
+    graded = nbformat.read(course.path("autograded", ASSIGNMENT, "alex_full"), 4)
+    in_kernel = nbformat.read(submitted, 4)
+    monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's own inline backend
+    resources = {"metadata": {"path": str(submitted.parent)}}
+    NotebookClient(in_kernel, timeout=120, allow_errors=True, resources=resources).execute()
+    assert _cells_with_figures(in_kernel), "the walkthrough of 01 draws figures"
+    assert _cells_with_figures(graded) == _cells_with_figures(in_kernel)
+
+
 @pytest.mark.xdist_group("hostile")
 def test_grading_again_changes_nothing(hostile_class):
     course, records, scores, cells, before, _ = hostile_class
