@@ -100,7 +100,7 @@ class Job:
     resources: dict
     fingerprint: str
     hidden: dict[int, HiddenCell]
-    skip: dict[int, str] = field(default_factory=dict)
+    skip: dict[int, tuple[str, str]] = field(default_factory=dict)  # cell: (limit, reason)
     results: dict[int, dict] = field(default_factory=dict)
     protections: list[str] = field(default_factory=list)
     restarts: int = 0
@@ -355,10 +355,10 @@ def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
         grade_id = cell.metadata.get("nbgrader", {}).get("grade_id", f"cell {index}")
         result = job.results.get(index)
         if result is None:
-            reason = job.skip.get(index) or job.stopped or "not run"
+            limit, reason = job.skip.get(index, ("stopped", job.stopped or "not run"))
             text = f"{grade_id}: not graded: {reason}."
             cell.outputs = [_stream("stderr", text)]
-            reasons[grade_id], limits[grade_id] = text, "crash" if index in job.skip else "stopped"
+            reasons[grade_id], limits[grade_id] = text, limit
             continue
         cell.outputs = [nbformat.from_dict(o) for o in result["outputs"]]
         cell.execution_count = count
@@ -732,7 +732,8 @@ def _run_all(
                 if attempt.pid and (over_notebook or over_cell):
                     attempt.job.stopped = "the notebook ran past its time limit"
                     if over_cell:
-                        attempt.job.skip[attempt.cell] = "the cell ran past the time limit"
+                        reason = "the cell ran past the time limit"
+                        attempt.job.skip[attempt.cell] = ("time", reason)
                     _kill(attempt.pid)
     finally:
         pool.close()
@@ -753,7 +754,8 @@ def _retry(attempt: _Attempt, finished: bool) -> bool:
         return False
     if attempt.cell not in job.skip:
         job.skip[attempt.cell] = (
-            "the kernel died while running this cell (a crash, os._exit or similar)"
+            "crash",
+            "the kernel died while running this cell (a crash, os._exit or similar)",
         )
     if job.restarts >= MAX_RESTARTS:
         job.stopped = job.stopped or "the kernel died too many times"
