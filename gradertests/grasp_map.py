@@ -263,14 +263,27 @@ def _same_floats(a: object, b: object, scale: float) -> bool:
     )
 
 
-def _own_contact_maps(calls: tuple[Call, ...], contacts, scale: float) -> list | None:
+def _helper_calls(outcome: Outcome) -> dict[str, list[tuple[Call, dict]]]:
+    """The recorded helper calls, by helper, each with its arguments bound to their names."""
+    signatures = {
+        "contact_basis": ("basis", _BASIS_SIGNATURE),
+        "grasp_map": ("grasp", _GRASP_MAP_SIGNATURE),
+        "contact_grasp_map": ("contact", _CONTACT_MAP_SIGNATURE),
+    }
+    calls: dict[str, list[tuple[Call, dict]]] = {"basis": [], "grasp": [], "contact": []}
+    for call in outcome.calls:
+        kind, signature = signatures.get(call.helper, (None, None))
+        if kind and (arguments := bind(signature, call)) is not None:
+            calls[kind].append((call, arguments))
+    return calls
+
+
+def _own_contact_maps(outcome: Outcome, contacts, scale: float) -> list | None:
     """The student's own contact map of each contact, from the recorded calls, or None."""
+    calls = [(call, a) for call, a in _helper_calls(outcome)["contact"] if not call.outcome.raised]
     found = []
     for R, p, B in contacts:
-        for call in calls:
-            arguments = bind(_CONTACT_MAP_SIGNATURE, call)
-            if arguments is None or call.outcome.raised or call.helper != "contact_grasp_map":
-                continue
+        for call, arguments in calls:
             if all(
                 _same_floats(
                     np.ravel(arguments[name]) if name == "p" else arguments[name], x, scale
@@ -294,7 +307,7 @@ def judge_grasp(case: Case, outcome: Outcome) -> str | None:
     scale = _scale(*[c[1] for c in case.data["contacts"]])
     if _same_floats(G, case.data["G"], scale):
         return None
-    own = _own_contact_maps(outcome.calls, case.data["contacts"], scale)
+    own = _own_contact_maps(outcome, case.data["contacts"], scale)
     candidates = [blocks]
     if own is not None and all(
         (f := _floats(b)) is not None and f.shape == r.shape
@@ -417,21 +430,6 @@ def cube_cases(seed: int) -> list[Case]:
         for number in numbers
     ]
     return cases
-
-
-def _helper_calls(outcome: Outcome) -> dict[str, list[tuple[Call, dict]]]:
-    """The recorded helper calls, by helper, each with its arguments bound to their names."""
-    signatures = {
-        "contact_basis": ("basis", _BASIS_SIGNATURE),
-        "grasp_map": ("grasp", _GRASP_MAP_SIGNATURE),
-        "contact_grasp_map": ("contact", _CONTACT_MAP_SIGNATURE),
-    }
-    calls: dict[str, list[tuple[Call, dict]]] = {"basis": [], "grasp": [], "contact": []}
-    for call in outcome.calls:
-        kind, signature = signatures.get(call.helper, (None, None))
-        if kind and (arguments := bind(signature, call)) is not None:
-            calls[kind].append((call, arguments))
-    return calls
 
 
 def judge_cube(case: Case, outcome: Outcome) -> str | None:

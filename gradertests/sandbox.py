@@ -104,9 +104,7 @@ def warm_up() -> None:
     config.HistoryManager.hist_file = ":memory:"
     shell = InteractiveShell.instance(config=config, colors="nocolor")
     shell.enable_gui = lambda gui=None: None  # inline figures need no event loop (ipykernel)
-    shell.enable_matplotlib("inline")
-    import matplotlib.pyplot  # noqa: F401
-
+    shell.enable_matplotlib("inline")  # imports pyplot with the inline backend
     _draw_once()
     x = cp.Variable(2)  # the first solve of each kind loads solver code
     cp.Problem(cp.Minimize(cp.sum_squares(x)), [x >= 1]).solve()
@@ -156,10 +154,14 @@ def _enter_pid_namespace() -> bool:
     os._exit(code if code >= 0 else 128 - code)
 
 
-def _mount_own_proc() -> bool:
-    """A /proc of the child's own PID namespace: the grader's processes are not listed."""
+def _mount_own_proc() -> None:
+    """A /proc of the child's own PID namespace: the grader's processes are not listed.
+
+    Best effort: where it fails the host's /proc stays, and the processes listed there
+    still cannot be signalled from the child's namespace.
+    """
     flags = _MS_NOSUID | _MS_NODEV | _MS_NOEXEC
-    return _libc().mount(b"proc", b"/proc", b"proc", flags, None) == 0
+    _libc().mount(b"proc", b"/proc", b"proc", flags, None)
 
 
 def _hide_paths(paths: list[str]) -> bool:
