@@ -5,6 +5,7 @@ One module per kind of figure:
 - :mod:`graspkit.plotting.lp` -- a 2-D linear program: feasible polygon, level lines, a point.
 - :mod:`graspkit.plotting.scene` -- a 3-D grasp: the object, frames, forces and torques.
 - :mod:`graspkit.plotting.cones` -- friction cones and the pyramids spanned by given edges.
+- :mod:`graspkit.plotting.viewer` -- a 3-D figure the reader turns with the mouse (HTML canvas).
 
 Importing this package imports matplotlib.
 """
@@ -25,6 +26,7 @@ from graspkit.plotting.scene import (
     plot_grasp_scene,
     set_equal_axes,
 )
+from graspkit.plotting.viewer import Layer, rotatable_figure
 
 __all__ = [
     "plot_lp_2d",
@@ -39,4 +41,6 @@ __all__ = [
     "draw_pyramid",
     "plot_cone_sections",
     "plot_friction_cones",
+    "Layer",
+    "rotatable_figure",
 ]
