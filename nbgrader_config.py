@@ -18,6 +18,7 @@ ASSIGNMENTS = [
     "03_grasp_map",
     "04_friction_cones",
     "05_contact_forces",
+    "06_grasp_quality",
 ]
 
 # cvxpy problems and the first import of cvxpy take longer than nbgrader's 30 s default
