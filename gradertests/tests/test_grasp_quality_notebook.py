@@ -63,7 +63,7 @@ def test_the_two_epsilon_methods_agree_to_1e_9(printed):
     assert len(differences) == 2, "random wrench sets and the pear's grasps"
     assert all(float(d) <= 1e-9 for d in differences), differences
     closing = re.search(r"grasps of the pear \((\d+) of them force closure\)", printed)
-    assert 0 < int(closing[1]) < 18, "the pear's cross-check covers closing and non-closing grasps"
+    assert 0 < int(closing[1]) < 12, "the pear's cross-check covers closing and non-closing grasps"
 
 
 def test_l_infinity_lies_between_epsilon_and_k_epsilon(printed):
