@@ -4,9 +4,9 @@
 fragment: a ``<canvas>`` and about sixty lines of inline JavaScript that project the
 geometry, paint the triangles back to front, and turn the view while the reader drags
 (mouse, pen or touch). Nothing is fetched, nothing is rendered in Python, so it costs no
-time in a notebook and a few kilobytes in the page; it shows in JupyterLab (a trusted
-output runs its script), in an exported HTML page and in nbgrader's feedback alike.
-Without JavaScript only its text (title and legend) remains.
+time in a notebook and a few kilobytes in the page. It turns wherever its script runs:
+an exported HTML page, or JupyterLab for outputs it trusts. Without JavaScript the
+canvas stays empty and its label (title and legend) remains.
 """
 
 from __future__ import annotations
