@@ -32,8 +32,24 @@ c.OverwriteCells.add_missing_cells = True
 
 # Feedback shows each test cell's output (the one-sentence reason of a failed check) but
 # not the hidden tests' source, which nbgrader 0.9.6 otherwise copies into the page.
+# (The kit's variant clears them in test cells only: markers a student types into an
+# answer cell would otherwise stop the feedback of the whole class.)
 c.GenerateFeedback.preprocessors = [
     "nbgrader.preprocessors.GetGrades",
-    "nbgrader.preprocessors.ClearHiddenTests",
+    "gradertests.preprocessors.ClearHiddenTestsOfTestCells",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
+]
+
+# nbgrader's autograde steps, with one of the kit's before SaveAutoGrades: a value that
+# the student's code displays in a test cell is never read as the cell's score (nbgrader
+# would give full credit for it, or fail the whole run on a number above the points).
+c.Autograde.autograde_preprocessors = [
+    "nbgrader.preprocessors.Execute",
+    "nbgrader.preprocessors.IgnorePattern",
+    "nbconvert.preprocessors.ClearMetadataPreprocessor",
+    "nbgrader.preprocessors.LimitOutput",
+    "gradertests.preprocessors.NoScoresFromOutputs",
+    "nbgrader.preprocessors.SaveAutoGrades",
+    "nbgrader.preprocessors.AssignLatePenalties",
+    "nbgrader.preprocessors.CheckCellMetadata",
 ]

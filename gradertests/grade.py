@@ -39,8 +39,10 @@ import json
 import os
 import re
 import secrets
+import select
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -50,6 +52,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import nbformat
+import nbformat.validator
 
 from gradertests.course import REPO_ROOT, Course, present_assignments, topic_of
 from gradertests.harness import Check, Verdict, judge, outcome_from_wire
@@ -107,6 +110,7 @@ class Job:
     cpu_seconds: float = 0.0
     stopped: str | None = None
     grader_error: str = ""
+    garbled: int = 0  # lines of the results file that were not events (student tampering)
 
 
 # --- preparing a submission -----------------------------------------------------------
@@ -133,6 +137,7 @@ SANITIZE = [
 RECORDERS = [
     "IgnorePattern",
     "LimitOutput",
+    "NoScoresFromOutputs",
     "SaveAutoGrades",
     "AssignLatePenalties",
     "CheckCellMetadata",
@@ -158,22 +163,43 @@ def _grading_inputs(solution: Path, topic: str) -> bytes:
     return b"".join(path.read_bytes() for path in files if path.exists())
 
 
-def _hidden_cells(notebook: nbformat.NotebookNode) -> dict[int, HiddenCell]:
-    """Find the thin hidden test cells and build their cases (with reference data, kept here)."""
-    hidden = {}
-    for index, cell in enumerate(notebook.cells):
+@functools.cache
+def _hidden_calls(solution: Path) -> dict[str, tuple[str, str, str, int]]:
+    """The thin hidden call of every test cell of the source notebook, by grade id.
+
+    Read from ``solutions/`` once per run, never from a submission: what a student
+    types (even the hidden-test markers, in an answer cell) cannot make a cell hidden.
+    A hidden region not of the thin form is the course's mistake, and stops the run.
+    """
+    calls = {}
+    for cell in nbformat.read(solution, as_version=4).cells:
         meta = cell.metadata.get("nbgrader", {})
         region = HIDDEN_REGION.search(cell.source) if cell.cell_type == "code" else None
         if not region:
             continue
         match = HIDDEN_CALL.search(region.group(1).strip())
-        if not match or not meta.get("grade"):
+        if not match or not meta.get("grade") or meta.get("solution"):
             raise RuntimeError(
-                f"hidden tests of cell {meta.get('grade_id', index)!r} are not of the thin form "
-                "'from gradertests.<topic> import check_<f>' + 'check_<f>(<f>, seed=N)'"
+                f"hidden tests of cell {meta.get('grade_id')!r} in {solution} are not of the thin "
+                "form 'from gradertests.<topic> import check_<f>' + 'check_<f>(<f>, seed=N)'"
             )
         topic, function, argument, seed = match.groups()
-        check, cases = _check_and_cases(topic, function, int(seed))
+        calls[meta["grade_id"]] = (topic, function, argument, int(seed))
+    return calls
+
+
+def _hidden_cells(notebook: nbformat.NotebookNode, calls: dict) -> dict[int, HiddenCell]:
+    """The submission's test cells that the source notebook's hidden calls grade."""
+    hidden = {}
+    for index, cell in enumerate(notebook.cells):
+        meta = cell.metadata.get("nbgrader", {})
+        if cell.cell_type != "code" or not meta.get("grade") or meta.get("solution"):
+            continue
+        call = calls.get(meta.get("grade_id"))
+        if call is None:
+            continue
+        topic, function, argument, seed = call
+        check, cases = _check_and_cases(topic, function, seed)
         hidden[index] = HiddenCell(index, meta["grade_id"], check, argument, cases)
     return hidden
 
@@ -277,15 +303,54 @@ class _Attempt:
 
 
 def _read_events(attempt: _Attempt) -> list[dict]:
+    """The child's new complete lines, as events; a line that is not one is counted, skipped.
+
+    Student code can write to the results file the child holds open, so a line may be
+    anything: it can cost the student the cells whose events it spoils, nothing more.
+    """
     events = []
-    with attempt.results.open() as handle:
+    with attempt.results.open("rb") as handle:
         handle.seek(attempt.offset)
         for line in handle:
-            if not line.endswith("\n"):
+            if not line.endswith(b"\n"):
                 break
-            attempt.offset += len(line.encode())
-            events.append(json.loads(line))
+            attempt.offset += len(line)
+            event = _event(line, attempt.job)
+            if event is None:
+                attempt.job.garbled += 1
+            else:
+                events.append(event)
     return events
+
+
+def _event(line: bytes, job: Job) -> dict | None:
+    """One line of a child's results file as an event of the expected shape, else None."""
+    try:
+        event = json.loads(line)
+    except (ValueError, RecursionError, MemoryError):
+        return None
+    if not isinstance(event, dict):
+        return None
+    kind, cell = event.get("event"), event.get("cell")
+    code_cell = (
+        type(cell) is int
+        and 0 <= cell < len(job.notebook.cells)
+        and job.notebook.cells[cell].cell_type == "code"
+    )
+    if kind in {"end"}:
+        return event
+    if kind == "ready" and isinstance(event.get("protections"), list):
+        return event | {"protections": [str(p)[:40] for p in event["protections"][:20]]}
+    if kind == "failed":
+        return event | {"error": str(event.get("error", ""))[:2000]}
+    if kind == "start" and code_cell:
+        return event
+    if kind == "cell" and code_cell and isinstance(event.get("outputs"), list):
+        if event.get("limit") in (None, *LIMIT_REASONS) and isinstance(
+            event.get("hidden"), (dict, type(None))
+        ):
+            return event
+    return None
 
 
 def _absorb(attempt: _Attempt, events: list[dict]) -> bool:
@@ -322,8 +387,68 @@ LIMIT_REASONS = {
 }
 
 
+#: Seconds the grading process spends at most on reading and judging one hidden cell's
+#: results (the work is done in a forked worker that is killed at the limit).
+JUDGE_SECONDS = 30.0
+
+
+def _one_line(text: object, width: int = 200) -> str:
+    """Text of the child's (a student's) as one short line."""
+    return " ".join(str(text).split())[:width]
+
+
+def _verdict_of_result(hidden: HiddenCell, result: dict) -> Verdict:
+    """Read a hidden cell's outcomes (written by student code) and judge them."""
+    name = hidden.check.function
+    try:
+        outcomes = [outcome_from_wire(o) for o in result["outcomes"]]
+    except Exception:  # anything that is not what the child writes: the student's loss
+        return Verdict(False, f"{name}: returned results that could not be read.", 0)
+    return judge(hidden.check, hidden.cases, outcomes)
+
+
+def _bounded(work, seconds: float) -> Verdict | None:
+    """Run ``work()`` (a verdict) in a forked worker; ``None`` if it fails or runs too long.
+
+    Decoding and judging read data that student code wrote; a value that takes minutes
+    to rebuild or to judge (an exact power with millions of digits, a huge problem to
+    re-solve) must not stall the class, and C code cannot be interrupted by a signal,
+    so the worker is a process that can be killed.
+    """
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the worker: compute, write, leave without running any cleanup
+        os.close(read)
+        try:
+            payload = json.dumps(asdict(work())).encode()
+            while payload:
+                payload = payload[os.write(write, payload) :]
+        finally:
+            os._exit(0)
+    os.close(write)
+    chunks, deadline = [], time.monotonic() + seconds
+    try:
+        while (left := deadline - time.monotonic()) > 0:
+            if not select.select([read], [], [], left)[0]:
+                continue
+            chunk = os.read(read, 1 << 16)
+            if not chunk:
+                break
+            chunks.append(chunk)
+        else:
+            _kill(pid)
+            chunks = []
+    finally:
+        os.close(read)
+        os.waitpid(pid, 0)
+    try:
+        return Verdict(**json.loads(b"".join(chunks)))
+    except (ValueError, TypeError):
+        return None
+
+
 def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) -> tuple[list, str]:
-    """The outputs of a hidden test cell, and its one-sentence reason."""
+    """The outputs of a hidden test cell (the grader's verdict alone), and its reason."""
     name = hidden.check.function
     if limit:
         verdict = Verdict(False, f"{name}: {LIMIT_REASONS[limit]} while being tested.", 0)
@@ -334,19 +459,36 @@ def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) 
             False, f"{name}: is not defined (was the function renamed or its cell deleted?).", 0
         )
     elif "crashed" in result:
-        verdict = Verdict(False, f"{name}: stopped the tests by raising {result['crashed']}.", 0)
+        verdict = Verdict(
+            False, f"{name}: stopped the tests by raising {_one_line(result['crashed'])}.", 0
+        )
     else:
-        try:
-            outcomes = [outcome_from_wire(o) for o in result["outcomes"]]
-            verdict = judge(hidden.check, hidden.cases, outcomes)
-        except (ValueError, TypeError, KeyError):
-            verdict = Verdict(False, f"{name}: returned results that could not be read.", 0)
+        verdict = _bounded(lambda: _verdict_of_result(hidden, result), JUDGE_SECONDS) or Verdict(
+            False,
+            f"{name}: returned results the grader could not read or judge "
+            f"within {JUDGE_SECONDS:g} s.",
+            0,
+        )
     stream = "stdout" if verdict.passed else "stderr"
     return [_stream(stream, verdict.reason)], ("" if verdict.passed else verdict.reason)
 
 
+def _output(data: object) -> nbformat.NotebookNode:
+    """One output the child reported, if it is a valid nbformat output; else a note on stderr."""
+    try:
+        nbformat.validator.validate(data, ref="output", version=4, version_minor=5)
+        return nbformat.from_dict(data)
+    except Exception:
+        return _stream("stderr", "[an output that is not valid in a notebook was left out]")
+
+
 def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
-    """Put every cell's outputs into the notebook; return reasons and limits per graded cell."""
+    """Put every cell's outputs into the notebook; return reasons and limits per graded cell.
+
+    A hidden test cell shows the grader's verdict alone: whatever the student's
+    function displayed while it was tested (a value nbgrader would score, the hidden
+    inputs) is left out.
+    """
     reasons, limits, count = {}, {}, 0
     for index, cell in enumerate(job.notebook.cells):
         if cell.cell_type != "code":
@@ -360,17 +502,17 @@ def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
             cell.outputs = [_stream("stderr", text)]
             reasons[grade_id], limits[grade_id] = text, limit
             continue
-        cell.outputs = [nbformat.from_dict(o) for o in result["outputs"]]
         cell.execution_count = count
         if result.get("limit"):
             limits[grade_id] = result["limit"]
         if index in job.hidden:
-            outputs, reason = _hidden_outputs(
+            cell.outputs, reason = _hidden_outputs(
                 job.hidden[index], result.get("hidden"), result.get("limit")
             )
-            cell.outputs.extend(outputs)
             if reason:
                 reasons[grade_id] = reason
+        else:
+            cell.outputs = [_output(o) for o in result["outputs"]]
     return reasons, limits
 
 
@@ -378,14 +520,19 @@ def _record(course: Course, job: Job, recorders: list) -> dict:
     """Save the grades with nbgrader, write the autograded notebook and the grade record."""
     reasons, limits = _fill_outputs(job)
     notebook, resources = job.notebook, job.resources
-    for preprocessor in recorders:
-        notebook, resources = preprocessor(notebook, resources)
+    try:
+        for preprocessor in recorders:
+            notebook, resources = preprocessor(notebook, resources)
+    except Exception as exc:  # nbgrader met something in this notebook it cannot score
+        reason = f"the graded notebook could not be scored by nbgrader ({type(exc).__name__})"
+        _zero_grades(course, job.assignment, job.student)
+        reasons, limits = {"notebook": reason}, {"notebook": "unscorable"}
     target = course.path("autograded", job.assignment, job.student)
     target.parent.mkdir(parents=True, exist_ok=True)
     source_dir = course.path("submitted", job.assignment, job.student).parent
     for extra in source_dir.iterdir():
-        if extra.is_file() and extra.suffix != ".ipynb":
-            shutil.copy(extra, target.parent / extra.name)
+        if _regular_file(extra) and extra.suffix != ".ipynb":
+            shutil.copyfile(extra, target.parent / extra.name, follow_symlinks=False)
     temporary = target.with_suffix(".partial")
     nbformat.write(notebook, temporary)
     temporary.replace(target)
@@ -399,6 +546,8 @@ def _record(course: Course, job: Job, recorders: list) -> dict:
     }
     if job.grader_error:
         record["grader_error"] = job.grader_error
+    if job.garbled:
+        record["garbled_lines"] = job.garbled
     (target.parent / RECORD).write_text(json.dumps(record, indent=1))
     return record
 
@@ -452,22 +601,28 @@ def _ensure_assignment(course: Course, assignment: str) -> None:
     course.nbgrader("generate_assignment", assignment, "--force")
 
 
-def _register(course: Course, config, assignment: str, student: str) -> None:
-    """What ``nbgrader autograde`` does before converting: the student and the submission."""
+def _register(
+    course: Course, config, assignment: str, student: str, timestamp: bool = True
+) -> None:
+    """What ``nbgrader autograde`` does before converting: the student and the submission.
+
+    The timestamp is read from the submission's ``timestamp.txt`` (which a student's
+    ``nbgrader submit`` writes) unless ``timestamp`` is false.
+    """
     from nbgrader.api import Gradebook
     from nbgrader.coursedir import CourseDirectory
 
     coursedir = CourseDirectory(config=config, root=str(course.root))
     submitted = course.path("submitted", assignment, student).parent
-    timestamp = coursedir.get_existing_timestamp(str(submitted))
+    timestamp = timestamp and coursedir.get_existing_timestamp(str(submitted))
     with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
         gradebook.update_or_create_student(student)
         extra = {"timestamp": timestamp} if timestamp else {}
         gradebook.update_or_create_submission(assignment, student, **extra)
 
 
-def _zero_unreadable(course: Course, assignment: str, student: str, reason: str) -> dict:
-    """Give every graded cell 0 when the submission is not a notebook nbgrader can read."""
+def _zero_grades(course: Course, assignment: str, student: str) -> None:
+    """Give every graded cell of a submission 0 in the gradebook."""
     from nbgrader.api import Gradebook
 
     with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
@@ -476,18 +631,50 @@ def _zero_unreadable(course: Course, assignment: str, student: str, reason: str)
             grade.auto_score = 0
             grade.needs_manual_grade = False
         gradebook.db.commit()
+
+
+def _zero_unreadable(course: Course, assignment: str, student: str, reason: str) -> dict:
+    """Give every graded cell 0 when the submission is not a notebook nbgrader can read."""
+    _zero_grades(course, assignment, student)
     return {"reasons": {"notebook": reason}, "limits": {"notebook": "unreadable"}}
 
 
-def _prepare(course: Course, config, assignment: str, student: str, sanitizers) -> Job | dict:
+def _regular_file(path: Path) -> bool:
+    """Whether ``path`` is a regular file itself, not a symbolic link to one."""
+    try:
+        return stat.S_ISREG(path.lstat().st_mode)
+    except OSError:
+        return False
+
+
+def _read_submission(course: Course, assignment: str, student: str) -> bytes | None:
+    """The submitted notebook's bytes, or None when it or a folder above it is a link.
+
+    A link could point at anything the grader can read (a classmate's notebook, the
+    solution); it is never followed.
+    """
     path = course.path("submitted", assignment, student)
-    raw = path.read_bytes()
-    inputs = _grading_inputs(course.path("solutions", assignment), topic_of(assignment))
-    fingerprint = _fingerprint(raw, inputs)
+    if any(p.is_symlink() for p in (path.parent.parent, path.parent)):
+        return None
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return None
+    with os.fdopen(fd, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+            return None
+        return handle.read()
+
+
+def _prepare(course: Course, config, assignment: str, student: str, sanitizers) -> Job | dict:
+    raw = _read_submission(course, assignment, student)
+    solution = course.path("solutions", assignment)
+    calls = _hidden_calls(solution)
+    inputs = _grading_inputs(solution, topic_of(assignment))
+    fingerprint = _fingerprint(raw or b"not a regular file", inputs)
     record = course.path("autograded", assignment, student).parent / RECORD
     if record.exists() and json.loads(record.read_text()).get("fingerprint") == fingerprint:
         return {"skipped": True}
-    _register(course, config, assignment, student)
     resources = {
         "nbgrader": {
             "db_url": f"sqlite:///{course.root / 'gradebook.db'}",
@@ -497,13 +684,18 @@ def _prepare(course: Course, config, assignment: str, student: str, sanitizers) 
         }
     }
     try:
+        _register(course, config, assignment, student)
+        if raw is None:
+            raise OSError("the submission is a link or not a regular file")
         notebook = nbformat.reads(raw.decode("utf-8", errors="replace"), as_version=4)
         for sanitizer in sanitizers:
             notebook, resources = sanitizer(notebook, resources)
     except Exception as exc:  # a broken submission, not a broken grader
         reason = f"the submission is not a notebook nbgrader can read ({type(exc).__name__})"
+        _register(course, config, assignment, student, timestamp=False)
         return _zero_unreadable(course, assignment, student, reason) | {"fingerprint": fingerprint}
-    return Job(student, assignment, notebook, resources, fingerprint, _hidden_cells(notebook))
+    hidden = _hidden_cells(notebook, calls)
+    return Job(student, assignment, notebook, resources, fingerprint, hidden)
 
 
 def _submissions(course: Course, assignment: str) -> list[str]:
@@ -620,7 +812,10 @@ def _feedback_for(args: tuple) -> None:
     converter.force = True
     for student in students:
         coursedir.student_id = student
-        converter.start()
+        try:
+            converter.start()
+        except Exception as exc:  # one page that cannot be made must not cost the others theirs
+            print(f"no feedback page for {student}: {type(exc).__name__}", file=sys.stderr)
 
 
 def _generate_feedback(course: Course, config, assignment: str, students: list[str], jobs: int):

@@ -39,7 +39,8 @@ scratch nbgrader course, and writes ``/autograder/results/results.json``:
 
 The submitted notebook is the one ``.ipynb`` in ``/autograder/submission`` (subfolders
 too) named ``<assignment id>.ipynb``, or else the one whose nbgrader cell ids match an
-assignment's. No notebook, or no way to tell which: ``score`` 0 and a message saying
+assignment's. Only regular files count: a symbolic link in an upload is never followed.
+No notebook, or no way to tell which: ``score`` 0 and a message saying
 what to upload. A notebook that is not valid JSON is graded like any broken
 submission (zero, with a reason). The exit status is 0 whenever ``results.json``
 describes the submission, 1 when the grader itself failed (``results.json`` then says
@@ -255,12 +256,29 @@ def _best_match(notebook: dict, signatures: dict[str, set[str]]) -> str | None:
     return winners[0] if best > 0 and len(winners) == 1 else None
 
 
+def _regular_files(folder: Path) -> list[Path]:
+    """The regular files under ``folder``; symbolic links (to files or folders) are not followed.
+
+    An uploaded archive may hold links, and a link could point at anything in the
+    container the grader can read, the instructor notebooks among them.
+    """
+    files = []
+    for top, folders, names in os.walk(folder, followlinks=False):
+        folders.sort()
+        for name in names:
+            path = Path(top, name)
+            with contextlib.suppress(OSError):
+                if stat.S_ISREG(path.lstat().st_mode):
+                    files.append(path)
+    return sorted(files)
+
+
 def _notebooks(folder: Path) -> tuple[list[Path], list[str]]:
-    """The notebooks of a submission folder (checkpoints and hidden folders left out)."""
+    """The notebooks of a submission folder (checkpoints, hidden folders and links left out)."""
     notebooks, others = [], []
-    for path in sorted(folder.rglob("*")):
+    for path in _regular_files(folder):
         parts = path.relative_to(folder).parts
-        if not path.is_file() or any(p.startswith(".") or p == "__MACOSX" for p in parts):
+        if any(p.startswith(".") or p == "__MACOSX" for p in parts):
             continue
         (notebooks if path.suffix == ".ipynb" else others).append(path)
     return notebooks, [p.relative_to(folder).as_posix() for p in others]
@@ -541,7 +559,7 @@ def _grade_one(root: Path, identified: Identified, limits: Limits) -> tuple[dict
         course = Course.create(scratch / "course")
         target = course.path("submitted", assignment, STUDENT)
         target.parent.mkdir(parents=True)
-        shutil.copyfile(identified.notebook, target)
+        shutil.copyfile(identified.notebook, target, follow_symlinks=False)
         with _locked(secrets) as locked:
             tempfile.tempdir = str(scratch)  # the sandbox's working folders go in there too
             try:

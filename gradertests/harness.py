@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from gradertests.wire import decode, encode
+from gradertests.wire import WireError, decode, encode
 from graspkit.checks import quiet
 
 __all__ = [
@@ -134,7 +134,7 @@ def as_result(value: Any) -> Any:
         return value
     try:
         array = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except Exception:  # an int too large for a float, a student's own __float__, ...
         return value
     return array
 
@@ -205,10 +205,21 @@ def evaluate(
 
 
 def judge(check: Check, cases: Sequence[Case], outcomes: Sequence[Outcome]) -> Verdict:
-    """Judge every outcome; the first failure gives the verdict's reason."""
+    """Judge every outcome; the first failure gives the verdict's reason.
+
+    Outcomes come from student code, so a judge may meet anything (an int too large
+    for a float, an infinite count, a nested object where an array belongs). Whatever
+    a judge raises on an outcome is that outcome's failure, never the grader's: the
+    verdict says so in one sentence and the class goes on.
+    """
+    if len(outcomes) != len(cases):
+        return Verdict(False, f"{check.function}: returned results that could not be read.", 0)
     for case, outcome in zip(cases, outcomes, strict=True):
-        with quiet():
-            problem = check.judge_case(case, outcome)
+        try:
+            with quiet():
+                problem = check.judge_case(case, outcome)
+        except Exception as exc:  # see the docstring
+            problem = f"gave results the grader could not judge ({type(exc).__name__})"
         if problem is not None:
             return Verdict(False, f"{check.function}: {problem}, on {case.kind}.", len(cases))
     return Verdict(True, f"{check.function}: all {len(cases)} hidden cases passed.", len(cases))
@@ -262,18 +273,28 @@ def outcome_to_wire(outcome: Outcome) -> dict:
     }
 
 
-def outcome_from_wire(data: dict) -> Outcome:
-    """Rebuild an outcome written by untrusted code: plain data only, never code."""
+def outcome_from_wire(data: object, _nested: bool = False) -> Outcome:
+    """Rebuild an outcome written by untrusted code: plain data only, never code.
+
+    Raises :class:`gradertests.wire.WireError` when ``data`` is not what
+    :func:`outcome_to_wire` writes (the caller turns that into the cell's failure).
+    """
+    if not isinstance(data, dict):
+        raise WireError("outcome: expected an object")
+    raw_calls = data.get("calls") or []
+    if not isinstance(raw_calls, list) or len(raw_calls) > 50 or (_nested and raw_calls):
+        raise WireError("outcome: calls must be a short list of recorded calls")
     calls = []
-    for call in data.get("calls") or []:
-        args, kwargs = decode(call["args"]), decode(call["kwargs"])
+    for call in raw_calls:
+        if not isinstance(call, dict):
+            raise WireError("outcome: a recorded call must be an object")
+        args, kwargs = decode(call.get("args")), decode(call.get("kwargs"))
         if isinstance(args, tuple) and isinstance(kwargs, dict):
-            helper = str(call.get("helper", ""))
-            calls.append(Call(args, kwargs, outcome_from_wire(call["outcome"]), helper))
-    error = data.get("error")
-    return Outcome(
-        value=decode(data.get("value")),
-        error=str(error) if error is not None else None,
-        message=str(data.get("message", "")),
-        calls=tuple(calls),
-    )
+            helper = call.get("helper", "")
+            outcome = outcome_from_wire(call.get("outcome"), _nested=True)
+            calls.append(Call(args, kwargs, outcome, helper if isinstance(helper, str) else ""))
+    error, message = data.get("error"), data.get("message", "")
+    if not isinstance(error, (str, type(None))) or not isinstance(message, str):
+        raise WireError("outcome: error and message must be text")
+    value = decode(data.get("value"))
+    return Outcome(value=value, error=error, message=message, calls=tuple(calls))

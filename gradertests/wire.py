@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["encode", "decode", "WireError"]
+__all__ = ["encode", "decode", "WireError", "MAX_DEPTH"]
 
 _SYMPY_NAMES = frozenset(
     {
@@ -67,33 +67,79 @@ def encode(value: Any) -> Any:
 
 
 def decode(data: Any) -> Any:
-    """Rebuild what :func:`encode` made, without running any code.
+    """Rebuild what :func:`encode` made, without running any code, with bounded work.
+
+    Anything that :func:`encode` cannot have written raises :class:`WireError`:
+    an unknown marker, an array whose shape does not fit its entries, nesting deeper
+    than :data:`MAX_DEPTH`, a sympy expression that is too large to build.
 
     Examples
     --------
     >>> decode(encode((np.array([[1, 2]]), "x")))
     (array([[1., 2.]]), 'x')
+    >>> decode({"__ndarray__": [1.0], "shape": [3]})
+    Traceback (most recent call last):
+    ...
+    gradertests.wire.WireError: ndarray: shape [3] does not fit 1 entries
     """
+    try:
+        return _decode(data, 0)
+    except WireError:
+        raise
+    except Exception as exc:  # a sympy constructor refusing its arguments, and the like
+        raise WireError(f"data: could not be rebuilt ({type(exc).__name__})") from exc
+
+
+MAX_DEPTH = 64
+
+
+def _decode(data: Any, depth: int) -> Any:
+    if depth > MAX_DEPTH:
+        raise WireError("data: nested too deeply")
     if isinstance(data, list):
-        return [decode(v) for v in data]
-    if not isinstance(data, dict):
+        return [_decode(v, depth + 1) for v in data]
+    if data is None or isinstance(data, (bool, int, float, str)):
         return data
+    if not isinstance(data, dict):
+        raise WireError(f"data: unexpected {type(data).__name__}")
     if "__ndarray__" in data:
-        flat = [
-            float(x["__float__"]) if isinstance(x, dict) else float(x) for x in data["__ndarray__"]
-        ]
-        return np.array(flat, dtype=float).reshape(data["shape"])
+        return _array(data.get("__ndarray__"), data.get("shape"))
     if "__float__" in data:
-        return float(data["__float__"])
-    if "__tuple__" in data:
-        return tuple(decode(v) for v in data["__tuple__"])
-    if "__dict__" in data:
-        return {k: decode(v) for k, v in data["__dict__"].items()}
+        return _special_float(data["__float__"])
+    if "__tuple__" in data and isinstance(data["__tuple__"], list):
+        return tuple(_decode(v, depth + 1) for v in data["__tuple__"])
+    if "__dict__" in data and isinstance(data["__dict__"], dict):
+        return {k: _decode(v, depth + 1) for k, v in data["__dict__"].items()}
     if "__sympy__" in data:
         return _sympy_from_srepr(data["__sympy__"])
     if "__object__" in data:
-        return _Opaque(str(data["__object__"]))
-    raise WireError(f"data: unknown encoding {sorted(data)}")
+        return _Opaque(str(data["__object__"])[:200])
+    raise WireError(f"data: unknown encoding {sorted(data)[:5]}")
+
+
+def _special_float(text: Any) -> float:
+    if text not in ("inf", "-inf", "nan"):
+        raise WireError("float: only inf, -inf and nan travel as text")
+    return float(text)
+
+
+def _array(flat: Any, shape: Any) -> np.ndarray:
+    """A float array from its flat entries (numbers, or special floats) and its shape."""
+    if not isinstance(flat, list) or not isinstance(shape, list) or len(shape) > 32:
+        raise WireError("ndarray: entries and shape must be lists")
+    if not all(type(n) is int and n >= 0 for n in shape):
+        raise WireError("ndarray: a shape holds non-negative integers")
+    if math.prod(shape) != len(flat):
+        raise WireError(f"ndarray: shape {shape} does not fit {len(flat)} entries")
+    values = []
+    for x in flat:
+        if isinstance(x, dict) and len(x) == 1 and "__float__" in x:
+            values.append(_special_float(x["__float__"]))
+        elif type(x) in (int, float):
+            values.append(float(x))  # a JSON integer of up to 4300 digits may overflow
+        else:
+            raise WireError("ndarray: entries must be numbers")
+    return np.array(values, dtype=float).reshape(shape)
 
 
 class _Opaque:
@@ -106,32 +152,80 @@ class _Opaque:
         return f"<{self.type_name}>"
 
 
+#: Bounds on a sympy expression rebuilt from text: calls in it, digits of a number
+#: literal, and bits of all exact numbers made along the way (``Pow(3, 10**7)`` alone
+#: would take seconds to compute; a product never has more bits than its factors).
+MAX_SYMPY_CALLS = 5000
+MAX_SYMPY_DIGITS = 100
+MAX_EXACT_BITS = 1_000_000
+
+
+def _power_bits(base: Any, exponent: Any) -> int:
+    """Bits of an exact power that sympy would compute at once (0 when it stays symbolic)."""
+    import sympy
+
+    if not isinstance(base, sympy.Rational) or not isinstance(exponent, sympy.Rational):
+        return 0
+    bits = max(abs(int(base.p)).bit_length(), int(base.q).bit_length(), 1)
+    if int(exponent.q) > 1000:
+        raise WireError("sympy: an exact root of too high an order")
+    return abs(int(exponent.p)) * bits
+
+
 def _sympy_from_srepr(text: str) -> Any:
-    """Rebuild a sympy object from ``srepr`` text by walking its syntax tree."""
+    """Rebuild a sympy object from ``srepr`` text by walking its syntax tree, within bounds."""
     if not isinstance(text, str) or len(text) > _MAX_SREPR:
         raise WireError("sympy: expression text missing or too long")
     import sympy
 
+    calls, exact_bits = 0, 0
+
+    def spend(bits: int) -> None:
+        nonlocal exact_bits
+        exact_bits += bits
+        if exact_bits > MAX_EXACT_BITS:
+            raise WireError("sympy: exact numbers too large to compute")
+
+    def number(value: Any) -> Any:
+        if isinstance(value, int) and not isinstance(value, bool):
+            if len(str(abs(value))) > MAX_SYMPY_DIGITS:
+                raise WireError("sympy: an integer with too many digits")
+            spend(value.bit_length())
+        elif isinstance(value, str) and len(value) > MAX_SYMPY_DIGITS + 30:
+            raise WireError("sympy: a number written with too many digits")
+        return value
+
     def build(node: ast.AST) -> Any:
+        nonlocal calls
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, str, bool)):
             return node.value
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-            return -build(node.operand)
+            return -number(build(node.operand))
         if isinstance(node, (ast.List, ast.Tuple)):
             return [build(e) for e in node.elts]
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-            if node.func.id not in _SYMPY_NAMES:
-                raise WireError(f"sympy: {node.func.id} is not an allowed constructor")
+            name = node.func.id
+            if name not in _SYMPY_NAMES:
+                raise WireError(f"sympy: {name} is not an allowed constructor")
+            calls += 1
+            if calls > MAX_SYMPY_CALLS:
+                raise WireError("sympy: expression too large")
             args = [build(a) for a in node.args]
             kwargs = {k.arg: build(k.value) for k in node.keywords if k.arg}
-            constructor = getattr(sympy, node.func.id)
-            if node.func.id in {"Integer", "Rational", "Float"}:
-                return constructor(*args)
+            constructor = getattr(sympy, name)
+            if name in {"Integer", "Rational", "Float"}:
+                if len(args) > 2 or (name == "Float" and len(args) == 2 and not 0 < args[1] <= 50):
+                    raise WireError("sympy: a number with too many digits of precision")
+                return constructor(*[number(a) for a in args])
+            if name == "Symbol" and not all(isinstance(v, bool) for v in kwargs.values()):
+                raise WireError("sympy: a symbol's assumptions are True or False")
+            if name == "Pow" and len(args) == 2:
+                spend(_power_bits(*args))
             return constructor(*args, **kwargs)
         raise WireError(f"sympy: unexpected syntax {type(node).__name__}")
 
     try:
         tree = ast.parse(text, mode="eval")
-    except SyntaxError as exc:
+    except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:
         raise WireError("sympy: expression text is not valid") from exc
     return build(tree.body)
