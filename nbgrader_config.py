@@ -53,3 +53,10 @@ c.Autograde.autograde_preprocessors = [
     "nbgrader.preprocessors.AssignLatePenalties",
     "nbgrader.preprocessors.CheckCellMetadata",
 ]
+
+# The course secret of `make grade` (and Gradescope's engine): a file outside the
+# repository that only staff can read. With it, every student's hidden inputs are their
+# own, derived from the seed written in the notebook, the student id and the secret; the
+# environment variable GRASPKIT_SECRET_FILE overrides this path. Without it every student
+# gets the inputs of the seed written in the notebook (as under plain `nbgrader autograde`).
+# c.GraspkitGrade.secret_file = "~/.config/graspkit/course-secret"

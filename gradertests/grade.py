@@ -13,10 +13,12 @@ Every submission in ``submitted/<student>/<assignment>/`` goes through the steps
    at once): code cells run in an in-process IPython shell, figures drawn inline as in
    a Jupyter kernel; a hidden test cell only calls the student's function on the
    check's cases;
-3. *judge* (here): each hidden cell's outcomes are judged by the check's pure judge,
-   and its output is the pass line or the one-sentence reason on stderr, exactly what
-   the in-kernel check prints under plain ``nbgrader autograde``;
-4. *record* (here): ``LimitOutput``, ``SaveAutoGrades`` and ``AssignLatePenalties``
+3. *judge* (here): the child's results are read as the untrusted data they are
+   (:mod:`gradertests.results`); each hidden cell's outcomes are judged by the check's
+   pure judge, and its only output is the pass line or the one-sentence reason on
+   stderr, exactly what the in-kernel check prints under plain ``nbgrader autograde``;
+4. *record* (here): ``LimitOutput``, the kit's ``NoScoresFromOutputs``,
+   ``SaveAutoGrades`` and ``AssignLatePenalties``
    write the scores into the SQLite gradebook, and the autograded notebook is saved
    where the formgrader and ``nbgrader generate_feedback`` expect it.
 
@@ -32,6 +34,7 @@ report ``reports/<assignment>.html``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import hashlib
 import importlib
@@ -39,7 +42,6 @@ import json
 import os
 import re
 import secrets
-import select
 import shutil
 import signal
 import stat
@@ -52,11 +54,20 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import nbformat
-import nbformat.validator
 
 from gradertests.course import REPO_ROOT, Course, present_assignments, topic_of
-from gradertests.harness import Check, Verdict, judge, outcome_from_wire
+from gradertests.harness import Check, Verdict
+from gradertests.results import (
+    JUDGE_SECONDS,
+    LIMIT_REASONS,
+    bounded,
+    event_from_line,
+    output_from_child,
+    verdict_of_result,
+    writable,
+)
 from gradertests.sandbox import LineReader
+from gradertests.seeds import course_secret, hidden_seed
 from gradertests.wire import encode
 
 __all__ = ["Limits", "grade", "main"]
@@ -67,6 +78,8 @@ HIDDEN_CALL = re.compile(
 HIDDEN_REGION = re.compile(r"### BEGIN HIDDEN TESTS\n(.*?)### END HIDDEN TESTS\n?", re.S)
 RECORD = "graspkit-grade.json"
 MAX_RESTARTS = 3
+#: Zygotes started again in one run, at most, after one died (a grader failure beyond).
+MAX_ZYGOTES = 10
 
 
 @dataclass(frozen=True)
@@ -159,7 +172,7 @@ def _grading_inputs(solution: Path, topic: str) -> bytes:
     """
     grader = REPO_ROOT / "gradertests"
     files = [solution, grader / f"{topic}.py", grader / "reference" / f"{topic}.py"]
-    files += [grader / "harness.py"]
+    files += [grader / name for name in ("harness.py", "wire.py", "results.py")]
     return b"".join(path.read_bytes() for path in files if path.exists())
 
 
@@ -188,7 +201,13 @@ def _hidden_calls(solution: Path) -> dict[str, tuple[str, str, str, int]]:
     return calls
 
 
-def _hidden_cells(notebook: nbformat.NotebookNode, calls: dict) -> dict[int, HiddenCell]:
+def _hidden_cells(
+    notebook: nbformat.NotebookNode,
+    calls: dict,
+    assignment: str = "",
+    student: str = "",
+    secret: bytes | None = None,
+) -> dict[int, HiddenCell]:
     """The submission's test cells that the source notebook's hidden calls grade."""
     hidden = {}
     for index, cell in enumerate(notebook.cells):
@@ -199,6 +218,7 @@ def _hidden_cells(notebook: nbformat.NotebookNode, calls: dict) -> dict[int, Hid
         if call is None:
             continue
         topic, function, argument, seed = call
+        seed = hidden_seed(seed, assignment, student, secret)
         check, cases = _check_and_cases(topic, function, seed)
         hidden[index] = HiddenCell(index, meta["grade_id"], check, argument, cases)
     return hidden
@@ -268,17 +288,26 @@ class SandboxPool:
             if not self.reader.lines(timeout=300):
                 raise RuntimeError("the sandbox zygote did not start (see its stderr above)")
             self.ready = True
-        self.process.stdin.write(json.dumps(job) + "\n")
-        self.process.stdin.flush()
+        with contextlib.suppress(BrokenPipeError):  # a zygote that died: see `dead`
+            self.process.stdin.write(json.dumps(job) + "\n")
+            self.process.stdin.flush()
 
     def events(self, timeout: float) -> list[dict]:
-        events = [json.loads(line) for line in self.reader.lines(timeout)]
-        if self.reader.closed:
-            raise RuntimeError("the sandbox zygote exited unexpectedly")
-        return events
+        """The zygote's events; after its death (see :attr:`dead`), none."""
+        events = []
+        for line in self.reader.lines(timeout):
+            with contextlib.suppress(ValueError):
+                events.append(json.loads(line))
+        return [e for e in events if isinstance(e, dict) and isinstance(e.get("event"), str)]
+
+    @property
+    def dead(self) -> bool:
+        """Whether the zygote has exited (its children are then on their own)."""
+        return self.reader.closed
 
     def close(self) -> None:
-        self.process.stdin.close()
+        with contextlib.suppress(BrokenPipeError):
+            self.process.stdin.close()
         self.process.wait(timeout=60)
 
 
@@ -315,42 +344,12 @@ def _read_events(attempt: _Attempt) -> list[dict]:
             if not line.endswith(b"\n"):
                 break
             attempt.offset += len(line)
-            event = _event(line, attempt.job)
+            event = event_from_line(line, attempt.job.notebook.cells)
             if event is None:
                 attempt.job.garbled += 1
             else:
                 events.append(event)
     return events
-
-
-def _event(line: bytes, job: Job) -> dict | None:
-    """One line of a child's results file as an event of the expected shape, else None."""
-    try:
-        event = json.loads(line)
-    except (ValueError, RecursionError, MemoryError):
-        return None
-    if not isinstance(event, dict):
-        return None
-    kind, cell = event.get("event"), event.get("cell")
-    code_cell = (
-        type(cell) is int
-        and 0 <= cell < len(job.notebook.cells)
-        and job.notebook.cells[cell].cell_type == "code"
-    )
-    if kind in {"end"}:
-        return event
-    if kind == "ready" and isinstance(event.get("protections"), list):
-        return event | {"protections": [str(p)[:40] for p in event["protections"][:20]]}
-    if kind == "failed":
-        return event | {"error": str(event.get("error", ""))[:2000]}
-    if kind == "start" and code_cell:
-        return event
-    if kind == "cell" and code_cell and isinstance(event.get("outputs"), list):
-        if event.get("limit") in (None, *LIMIT_REASONS) and isinstance(
-            event.get("hidden"), (dict, type(None))
-        ):
-            return event
-    return None
 
 
 def _absorb(attempt: _Attempt, events: list[dict]) -> bool:
@@ -380,71 +379,9 @@ def _stream(name: str, text: str) -> dict:
     return nbformat.v4.new_output("stream", name=name, text=text + "\n")
 
 
-LIMIT_REASONS = {
-    "time": "ran past the time limit",
-    "memory": "ran out of memory (hit the memory limit)",
-    "output": "printed more than the output limit",
-}
-
-
-#: Seconds the grading process spends at most on reading and judging one hidden cell's
-#: results (the work is done in a forked worker that is killed at the limit).
-JUDGE_SECONDS = 30.0
-
-
 def _one_line(text: object, width: int = 200) -> str:
     """Text of the child's (a student's) as one short line."""
     return " ".join(str(text).split())[:width]
-
-
-def _verdict_of_result(hidden: HiddenCell, result: dict) -> Verdict:
-    """Read a hidden cell's outcomes (written by student code) and judge them."""
-    name = hidden.check.function
-    try:
-        outcomes = [outcome_from_wire(o) for o in result["outcomes"]]
-    except Exception:  # anything that is not what the child writes: the student's loss
-        return Verdict(False, f"{name}: returned results that could not be read.", 0)
-    return judge(hidden.check, hidden.cases, outcomes)
-
-
-def _bounded(work, seconds: float) -> Verdict | None:
-    """Run ``work()`` (a verdict) in a forked worker; ``None`` if it fails or runs too long.
-
-    Decoding and judging read data that student code wrote; a value that takes minutes
-    to rebuild or to judge (an exact power with millions of digits, a huge problem to
-    re-solve) must not stall the class, and C code cannot be interrupted by a signal,
-    so the worker is a process that can be killed.
-    """
-    read, write = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the worker: compute, write, leave without running any cleanup
-        os.close(read)
-        try:
-            payload = json.dumps(asdict(work())).encode()
-            while payload:
-                payload = payload[os.write(write, payload) :]
-        finally:
-            os._exit(0)
-    os.close(write)
-    chunks, deadline = [], time.monotonic() + seconds
-    try:
-        while (left := deadline - time.monotonic()) > 0:
-            if not select.select([read], [], [], left)[0]:
-                continue
-            chunk = os.read(read, 1 << 16)
-            if not chunk:
-                break
-            chunks.append(chunk)
-        else:
-            _kill(pid)
-            chunks = []
-    finally:
-        os.close(read)
-        os.waitpid(pid, 0)
-    try:
-        return Verdict(**json.loads(b"".join(chunks)))
-    except (ValueError, TypeError):
-        return None
 
 
 def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) -> tuple[list, str]:
@@ -463,7 +400,7 @@ def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) 
             False, f"{name}: stopped the tests by raising {_one_line(result['crashed'])}.", 0
         )
     else:
-        verdict = _bounded(lambda: _verdict_of_result(hidden, result), JUDGE_SECONDS) or Verdict(
+        verdict = bounded(lambda: verdict_of_result(hidden, result), JUDGE_SECONDS) or Verdict(
             False,
             f"{name}: returned results the grader could not read or judge "
             f"within {JUDGE_SECONDS:g} s.",
@@ -471,15 +408,6 @@ def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) 
         )
     stream = "stdout" if verdict.passed else "stderr"
     return [_stream(stream, verdict.reason)], ("" if verdict.passed else verdict.reason)
-
-
-def _output(data: object) -> nbformat.NotebookNode:
-    """One output the child reported, if it is a valid nbformat output; else a note on stderr."""
-    try:
-        nbformat.validator.validate(data, ref="output", version=4, version_minor=5)
-        return nbformat.from_dict(data)
-    except Exception:
-        return _stream("stderr", "[an output that is not valid in a notebook was left out]")
 
 
 def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
@@ -512,7 +440,7 @@ def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
             if reason:
                 reasons[grade_id] = reason
         else:
-            cell.outputs = [_output(o) for o in result["outputs"]]
+            cell.outputs = [output_from_child(o) for o in result["outputs"]]
     return reasons, limits
 
 
@@ -666,12 +594,14 @@ def _read_submission(course: Course, assignment: str, student: str) -> bytes | N
         return handle.read()
 
 
-def _prepare(course: Course, config, assignment: str, student: str, sanitizers) -> Job | dict:
+def _prepare(
+    course: Course, config, assignment: str, student: str, sanitizers, secret: bytes | None = None
+) -> Job | dict:
     raw = _read_submission(course, assignment, student)
     solution = course.path("solutions", assignment)
     calls = _hidden_calls(solution)
     inputs = _grading_inputs(solution, topic_of(assignment))
-    fingerprint = _fingerprint(raw or b"not a regular file", inputs)
+    fingerprint = _fingerprint(raw or b"not a regular file", inputs, secret or b"")
     record = course.path("autograded", assignment, student).parent / RECORD
     if record.exists() and json.loads(record.read_text()).get("fingerprint") == fingerprint:
         return {"skipped": True}
@@ -687,14 +617,15 @@ def _prepare(course: Course, config, assignment: str, student: str, sanitizers) 
         _register(course, config, assignment, student)
         if raw is None:
             raise OSError("the submission is a link or not a regular file")
-        notebook = nbformat.reads(raw.decode("utf-8", errors="replace"), as_version=4)
+        text = json.dumps(writable(json.loads(raw.decode("utf-8", errors="replace"))))
+        notebook = nbformat.reads(text, as_version=4)
         for sanitizer in sanitizers:
             notebook, resources = sanitizer(notebook, resources)
     except Exception as exc:  # a broken submission, not a broken grader
         reason = f"the submission is not a notebook nbgrader can read ({type(exc).__name__})"
         _register(course, config, assignment, student, timestamp=False)
         return _zero_unreadable(course, assignment, student, reason) | {"fingerprint": fingerprint}
-    hidden = _hidden_cells(notebook, calls)
+    hidden = _hidden_cells(notebook, calls, assignment, student, secret)
     return Job(student, assignment, notebook, resources, fingerprint, hidden)
 
 
@@ -710,12 +641,18 @@ def grade(
     force: bool = False,
     limits: Limits = Limits(),
     feedback: bool = True,
+    per_student_seeds: bool = True,
 ) -> dict[str, dict[str, dict]]:
-    """Grade every submission of ``assignments``; return each submission's grade record."""
+    """Grade every submission of ``assignments``; return each submission's grade record.
+
+    With ``per_student_seeds`` and a course secret (:func:`course_secret`), every
+    student's hidden inputs are their own.
+    """
     course = Course(course_root)
     bin_dir = str(Path(sys.executable).parent)  # nbgrader's gradebook calls `alembic`
     os.environ["PATH"] = bin_dir + os.pathsep + os.environ.get("PATH", "")
     config = _load_config(course)
+    secret = course_secret(config) if per_student_seeds else None
     assignments = assignments or [a for a in present_assignments() if _submissions(course, a)]
     jobs = jobs or os.cpu_count() or 1
     if force:
@@ -731,7 +668,7 @@ def grade(
 
     def prepare(assignment: str, student: str) -> Job | None:
         """Sanitize one submission for the sandbox, or record it at once if it cannot run."""
-        prepared = _prepare(course, config, assignment, student, sanitizers)
+        prepared = _prepare(course, config, assignment, student, sanitizers, secret)
         if isinstance(prepared, Job):
             return prepared
         if not prepared.get("skipped"):
@@ -868,10 +805,15 @@ def _run_all(
     hide, hide_roots = _hidden_paths(course)
     running: dict[str, _Attempt] = {}
     by_pid: dict[int, str] = {}
-    counter = 0
+    suspects: set[int] = set()  # jobs that ran when a zygote died: they now run alone
+    counter = zygotes = 0
     try:
         while todo or running:
             while todo and len(running) < jobs:
+                if running and (
+                    id(todo[0]) in suspects or any(id(a.job) in suspects for a in running.values())
+                ):
+                    break
                 job = todo.popleft()
                 if not isinstance(job, Job):
                     job = prepare(*job)
@@ -899,6 +841,14 @@ def _run_all(
                 )
                 job.results = {}
                 running[attempt_id] = _Attempt(job, results, time.monotonic())
+            if pool.dead:
+                zygotes += 1
+                if zygotes > MAX_ZYGOTES:
+                    raise RuntimeError("the sandbox zygote keeps dying (see its stderr above)")
+                _zygote_died(course, running, todo, suspects, recorders, graded, progress)
+                pool.close()
+                pool = SandboxPool()
+                continue
             for event in pool.events(timeout=0.05):
                 attempt = running.get(event.get("id"))
                 if attempt is None:
@@ -933,6 +883,31 @@ def _run_all(
     finally:
         pool.close()
     return graded
+
+
+def _zygote_died(course, running, todo, suspects, recorders, graded, progress) -> None:
+    """After the zygote's death, run again every notebook that was running.
+
+    Which child killed it is known only when one ran alone: that one is treated as a
+    child that died in its cell (run again without it). Otherwise each notebook that
+    was running is run again, alone, so that an honest classmate loses nothing.
+    """
+    alone = len(running) == 1
+    for attempt in list(running.values()):
+        if attempt.pid:
+            _kill(attempt.pid)
+        job = attempt.job
+        if alone and id(job) in suspects:
+            finished = _absorb(attempt, _read_events(attempt))
+            if not _retry(attempt, finished):
+                job.stopped = job.stopped or "the sandbox died while it ran this notebook"
+                _record(course, job, recorders)
+                graded.append(job)
+                progress.step()
+                continue
+        suspects.add(id(job))
+        todo.appendleft(job)
+    running.clear()
 
 
 def _private_workdir(scratch: Path) -> Path:

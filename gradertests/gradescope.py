@@ -563,7 +563,14 @@ def _grade_one(root: Path, identified: Identified, limits: Limits) -> tuple[dict
         with _locked(secrets) as locked:
             tempfile.tempdir = str(scratch)  # the sandbox's working folders go in there too
             try:
-                records = grade(course.root, [assignment], jobs=1, feedback=False, limits=limits)
+                records = grade(  # one container per submission: no student id, no secret
+                    course.root,
+                    [assignment],
+                    jobs=1,
+                    feedback=False,
+                    limits=limits,
+                    per_student_seeds=False,
+                )
             finally:
                 tempfile.tempdir = previous_tempdir
             record = records[assignment][STUDENT]

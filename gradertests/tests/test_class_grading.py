@@ -222,3 +222,36 @@ def test_progress_line_on_a_terminal():
     quiet = io.StringIO()
     Progress(4, stream=quiet).step()
     assert quiet.getvalue() == ""
+
+
+@pytest.mark.xdist_group("hostile")
+def test_a_hidden_cell_shows_the_grader_verdict_alone(hostile_class):
+    from gradertests.tests.test_robustness import hidden_inputs
+
+    course, records, scores, cells, _, submissions = hostile_class
+    for student, submission in submissions.items():
+        if submission.raw is not None:
+            continue
+        notebook = nbformat.read(course.path("autograded", ASSIGNMENT, student), 4)
+        for cell in notebook.cells:
+            if cell.metadata.get("nbgrader", {}).get("grade_id") not in cells:
+                continue
+            assert [o.output_type for o in cell.outputs] == ["stream"], (student, cell.outputs)
+            name = "stdout" if scores[student][cell.metadata.nbgrader.grade_id].score else "stderr"
+            assert cell.outputs[0].name == name, student
+    shown = [
+        course.path(kind, ASSIGNMENT, student).read_text()
+        for kind in ("autograded", "feedback")
+        for student in ("displays_the_hidden_inputs", "shows_results_everywhere")
+    ]
+    for value in hidden_inputs(ASSIGNMENT, "solve_lp") + hidden_inputs(
+        ASSIGNMENT, "min_norm_solution"
+    ):
+        assert not [text for text in shown if value in text], f"hidden input {value} shown"
+
+
+@pytest.mark.xdist_group("hostile")
+def test_lines_that_are_not_events_are_counted_and_cost_nothing_else(hostile_class):
+    course, records, scores, cells, _, submissions = hostile_class
+    assert records["garbles_the_results"].get("garbled_lines", 0) >= 2, "the attack did not run"
+    assert "garbled_lines" not in records["alex_full"]

@@ -336,3 +336,32 @@ def test_locked_folders_keep_root_without_capabilities_out(tmp_path):
         before.st_gid,
         before.st_mode,
     )
+
+
+def test_results_shown_by_student_code_earn_nothing_on_gradescope(archive, tmp_path):
+    from gradertests.fixtures.hostile import HOSTILE
+
+    submission = next(s for s in HOSTILE if s.student == "shows_results_everywhere")
+    notebook = build_submission(nbformat.read(RELEASE, 4), nbformat.read(SOLUTION, 4), submission)
+    root = _container(archive, tmp_path / "autograder")
+    nbformat.write(notebook, root / "submission" / f"{ASSIGNMENT}.ipynb")
+    done, results = _run_autograder(root)
+    assert done.returncode == 0, done.stdout + done.stderr
+    _assert_gradescope_format(results)
+    lost = {
+        re.search(r"\((\w+)\)$", t["name"]).group(1) for t in results["tests"] if t["score"] == 0
+    }
+    assert lost == set(submission.loses)
+    assert results["score"] == 0
+
+
+def test_a_link_uploaded_as_the_notebook_is_not_followed(archive, tmp_path):
+    root = _container(archive, tmp_path / "autograder")
+    solution = root / "source" / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb"
+    (root / "submission" / f"{ASSIGNMENT}.ipynb").symlink_to(solution)
+    (root / "submission" / "folder").symlink_to(solution.parent, target_is_directory=True)
+    done, results = _run_autograder(root)
+    assert done.returncode == 0, done.stdout + done.stderr
+    _assert_gradescope_format(results)
+    assert results["score"] == 0 and results["tests"] == []
+    assert "No Jupyter notebook" in results["output"]

@@ -9,9 +9,16 @@ that used to fool or stop it.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import nbformat
 import numpy as np
@@ -20,9 +27,14 @@ import sympy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gradertests.course import present_assignments, topic_of
-from gradertests.grade import _bounded, _event
+from gradertests.course import REPO_ROOT, Course, present_assignments, topic_of
+from gradertests.fixtures import class_of
+from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, HOSTILE_ELSEWHERE
+from gradertests.grade import RECORD, _hidden_calls, _hidden_cells
 from gradertests.harness import Call, Outcome, Verdict, judge, outcome_from_wire
+from gradertests.results import bounded, event_from_line
+from gradertests.seeds import SECRET_VARIABLE
+from gradertests.submissions import build_submission, graded_test_cells
 from gradertests.wire import WireError, _Opaque, decode, encode
 
 CHECKS = [
@@ -209,16 +221,15 @@ def test_a_judgement_that_never_ends_is_stopped():
         while True:
             pass
 
-    assert _bounded(forever, 1.0) is None
-    assert _bounded(lambda: Verdict(True, "f: passed.", 1), 30.0) == Verdict(True, "f: passed.", 1)
+    assert bounded(forever, 1.0) is None
+    assert bounded(lambda: Verdict(True, "f: passed.", 1), 30.0) == Verdict(True, "f: passed.", 1)
 
 
 def test_lines_of_a_results_file_that_are_not_events_are_refused():
-    class Job:
-        notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("1")])
+    cells = [nbformat.v4.new_code_cell("1")]
 
     good = {"event": "cell", "cell": 0, "outputs": [], "limit": None, "hidden": None}
-    assert _event(json.dumps(good).encode(), Job) == good
+    assert event_from_line(json.dumps(good).encode(), cells) == good
     for bad in (
         b"}{ not json",
         b"\xff\xfe",
@@ -230,4 +241,150 @@ def test_lines_of_a_results_file_that_are_not_events_are_refused():
         json.dumps(good | {"outputs": {}}).encode(),
         json.dumps({"event": "start", "cell": [0]}).encode(),
     ):
-        assert _event(bad, Job) is None, bad
+        assert event_from_line(bad, cells) is None, bad
+
+
+# --- whole classes ---------------------------------------------------------------------
+
+
+def _course_with(root, assignment, submissions) -> Course:
+    course = Course.create(root)
+    release = nbformat.read(course.generate_release(assignment), 4)
+    solution = nbformat.read(course.path("solutions", assignment), 4)
+    for submission in submissions:
+        course.submit(
+            submission.student, assignment, build_submission(release, solution, submission)
+        )
+    return course
+
+
+def _lost(scores, cells) -> set[str]:
+    return {name for name in cells if scores[name].score != scores[name].max_score}
+
+
+def hidden_inputs(assignment: str, function: str) -> list[str]:
+    """The first argument of every hidden case of ``function``, as Python prints its floats."""
+    from gradertests.grade import _check_and_cases, _hidden_calls
+
+    solution = REPO_ROOT / "solutions" / assignment / f"{assignment}.ipynb"
+    topic, _, _, seed = next(c for c in _hidden_calls(solution).values() if c[1] == function)
+    _, cases = _check_and_cases(topic, function, seed)
+    return [repr(float(np.ravel(case.args[0])[0])) for case in cases]
+
+
+@pytest.mark.xdist_group("robustness")
+@pytest.mark.parametrize("assignment", sorted(HOSTILE_ELSEWHERE))
+def test_attacks_on_other_judges_and_links_cost_only_their_own_points(assignment, tmp_path):
+    solution = nbformat.read(REPO_ROOT / "solutions" / assignment / f"{assignment}.ipynb", 4)
+    cells = graded_test_cells(solution)
+    honest = class_of(assignment, cells)[:1]
+    course = _course_with(tmp_path / "course", assignment, honest + HOSTILE_ELSEWHERE[assignment])
+    linked = course.path("submitted", assignment, "links_the_solution")
+    linked.parent.mkdir(parents=True)
+    linked.symlink_to(REPO_ROOT / "solutions" / assignment / f"{assignment}.ipynb")
+    folder = course.root / "submitted" / "links_a_classmate"
+    folder.mkdir()
+    (folder / assignment).symlink_to(course.path("submitted", assignment, "alex_full").parent)
+    done = subprocess.run(
+        [sys.executable, "-m", "gradertests.grade", "--course", str(course.root), assignment],
+        env=course.environment(),
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert (course.root / "grades.csv").read_text().count("\n") == 1 + 2 + len(honest) + len(
+        HOSTILE_ELSEWHERE[assignment]
+    )
+    scores = course.scores(assignment)
+    assert _lost(scores["alex_full"], cells) == set()
+    for submission in HOSTILE_ELSEWHERE[assignment]:
+        assert _lost(scores[submission.student], cells) == set(submission.loses)
+    for student in ("links_the_solution", "links_a_classmate"):
+        assert _lost(scores[student], cells) == cells, f"{student} earned points through a link"
+        record = course.root / "autograded" / student / assignment / RECORD
+        reasons = json.loads(record.read_text())["reasons"]
+        assert "not a notebook nbgrader can read" in reasons["notebook"]
+
+
+#: A result shown before a failure ('ok'), one above the points ('999'), the hidden inputs
+#: displayed; and hidden-test markers typed into answer cells.
+ATTACKS_ON_PLAIN_NBGRADER = ("shows_results_everywhere", "types_hidden_markers")
+
+
+@pytest.mark.xdist_group("robustness")
+def test_plain_nbgrader_scores_no_shown_value_and_survives_typed_markers(tmp_path):
+    solution = nbformat.read(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", 4)
+    cells = graded_test_cells(solution)
+    attacks = [s for s in HOSTILE if s.student in ATTACKS_ON_PLAIN_NBGRADER]
+    course = _course_with(
+        tmp_path / "course", ASSIGNMENT, class_of(ASSIGNMENT, cells)[:1] + attacks
+    )
+    course.autograde(ASSIGNMENT)  # raises if nbgrader fails
+    course.generate_feedback(ASSIGNMENT)
+    scores = course.scores(ASSIGNMENT)
+    assert _lost(scores["alex_full"], cells) == set()
+    for submission in attacks:
+        assert _lost(scores[submission.student], cells) == set(submission.loses), submission.summary
+        assert course.path("feedback", ASSIGNMENT, submission.student).exists()
+    page = course.path("feedback", ASSIGNMENT, "shows_results_everywhere").read_text()
+    for value in hidden_inputs(ASSIGNMENT, "min_norm_solution"):
+        assert value not in page, "the feedback page shows a hidden input"
+
+
+def _children(pid: int) -> list[int]:
+    children = []
+    for entry in os.listdir("/proc"):
+        try:
+            stat = Path("/proc", entry, "stat").read_text()
+        except OSError:
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+            children.append(int(entry))
+    return children
+
+
+@pytest.mark.xdist_group("robustness")
+def test_a_zygote_that_dies_is_started_again_and_nobody_loses_a_point(tmp_path):
+    """Also graded with a course secret: every student on hidden inputs of their own."""
+    solution = nbformat.read(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", 4)
+    cells = graded_test_cells(solution)
+    honest = class_of(ASSIGNMENT, cells)[:3]
+    course = _course_with(tmp_path / "course", ASSIGNMENT, honest)
+    command = [sys.executable, "-m", "gradertests.grade", "--course", str(course.root)]
+    (tmp_path / "secret").write_text("a staff-only secret\n")  # and per-student hidden inputs
+    env = course.environment() | {SECRET_VARIABLE: str(tmp_path / "secret")}
+    log = (tmp_path / "grade.log").open("w")
+    grading = subprocess.Popen([*command, "--jobs", "2"], env=env, stdout=log, stderr=log)
+    killed = False
+    deadline = time.monotonic() + 300
+    while not killed and grading.poll() is None and time.monotonic() < deadline:
+        for zygote in _children(grading.pid):
+            with contextlib.suppress(OSError):
+                if b"gradertests.sandbox" not in Path("/proc", str(zygote), "cmdline").read_bytes():
+                    continue
+                if _children(zygote):  # a notebook is running
+                    os.kill(zygote, signal.SIGKILL)
+                    killed = True
+        time.sleep(0.05)
+    grading.wait(timeout=600)
+    log.close()
+    assert killed, "the zygote was never seen running a notebook"
+    assert grading.returncode == 0, (tmp_path / "grade.log").read_text()[-3000:]
+    scores = course.scores(ASSIGNMENT)
+    for submission in honest:
+        assert _lost(scores[submission.student], cells) == set(submission.loses), submission.student
+
+
+def test_with_a_course_secret_every_student_has_hidden_inputs_of_their_own():
+    path = REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb"
+    notebook, calls = nbformat.read(path, 4), _hidden_calls(path)
+
+    def inputs(student, secret):
+        cells = _hidden_cells(notebook, calls, ASSIGNMENT, student, secret)
+        return [encode(case.args) for cell in cells.values() for case in cell.cases]
+
+    assert inputs("alex", None) == inputs("blair", None), "without a secret: the notebook's seeds"
+    assert inputs("alex", b"one secret") == inputs("alex", b"one secret")
+    assert inputs("alex", b"one secret") != inputs("blair", b"one secret")
+    assert inputs("alex", b"one secret") != inputs("alex", b"another secret")
+    assert inputs("alex", b"one secret") != inputs("alex", None)

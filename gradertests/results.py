@@ -1,0 +1,155 @@
+"""What a sandbox child writes back, read as the untrusted data it is.
+
+Student code runs in the child and can write anything to the results file the child
+holds open, print anything, and return values built to break or stall whoever reads
+them. So every line is checked against the shape of an event, every output against
+nbformat's schema, every text made writable, and a hidden cell's outcomes are decoded
+and judged in a forked worker that is killed after :data:`JUDGE_SECONDS`. Whatever
+fails costs the student the cells concerned, never the grader or the class.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import select
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from typing import Any
+
+import nbformat
+import nbformat.validator
+
+from gradertests.harness import Verdict, judge, outcome_from_wire
+
+__all__ = [
+    "LIMIT_REASONS",
+    "JUDGE_SECONDS",
+    "writable",
+    "event_from_line",
+    "output_from_child",
+    "verdict_of_result",
+    "bounded",
+]
+
+LIMIT_REASONS = {
+    "time": "ran past the time limit",
+    "memory": "ran out of memory (hit the memory limit)",
+    "output": "printed more than the output limit",
+}
+LIMITS = frozenset(LIMIT_REASONS)
+
+#: Seconds the grading process spends at most on reading and judging one hidden cell's
+#: results (the work is done in a forked worker that is killed at the limit).
+JUDGE_SECONDS = 30.0
+
+
+def verdict_of_result(hidden, result: dict) -> Verdict:
+    """Read a hidden cell's outcomes (written by student code) and judge them.
+
+    ``hidden`` is a :class:`gradertests.grade.HiddenCell`: its check and cases.
+    """
+    name = hidden.check.function
+    try:
+        outcomes = [outcome_from_wire(o) for o in result["outcomes"]]
+    except Exception:  # anything that is not what the child writes: the student's loss
+        return Verdict(False, f"{name}: returned results that could not be read.", 0)
+    return judge(hidden.check, hidden.cases, outcomes)
+
+
+def bounded(work: Callable[[], Verdict], seconds: float) -> Verdict | None:
+    """Run ``work()`` (a verdict) in a forked worker; ``None`` if it fails or runs too long.
+
+    Decoding and judging read data that student code wrote; a value that takes minutes
+    to rebuild or to judge (an exact power with millions of digits, a huge problem to
+    re-solve) must not stall the class, and C code cannot be interrupted by a signal,
+    so the worker is a process that can be killed.
+    """
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the worker: compute, write, leave without running any cleanup
+        os.close(read)
+        try:
+            payload = json.dumps(asdict(work())).encode()
+            while payload:
+                payload = payload[os.write(write, payload) :]
+        finally:
+            os._exit(0)
+    os.close(write)
+    chunks, deadline = [], time.monotonic() + seconds
+    try:
+        while (left := deadline - time.monotonic()) > 0:
+            if not select.select([read], [], [], left)[0]:
+                continue
+            chunk = os.read(read, 1 << 16)
+            if not chunk:
+                break
+            chunks.append(chunk)
+        else:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+            chunks = []
+    finally:
+        os.close(read)
+        os.waitpid(pid, 0)
+    try:
+        return Verdict(**json.loads(b"".join(chunks)))
+    except (ValueError, TypeError):
+        return None
+
+
+def writable(data: Any) -> Any:
+    """JSON data that can be written as UTF-8, with every lone surrogate turned into ``?``.
+
+    JSON may escape half a surrogate pair; Python reads it as a str that no UTF-8 file
+    can hold, so one such character in a student's output would stop the notebook's
+    writing (and, before, the run).
+    """
+    text = json.dumps(data, ensure_ascii=False)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return json.loads(text.encode("utf-8", errors="replace"))
+    return data
+
+
+def event_from_line(line: bytes, cells: list) -> dict | None:
+    """One line of a child's results file as an event of the expected shape, else None.
+
+    ``cells`` are the notebook's cells: an event names a code cell among them by its index.
+    """
+    try:
+        event = writable(json.loads(line))
+    except (ValueError, RecursionError, MemoryError):
+        return None
+    if not isinstance(event, dict):
+        return None
+    kind, cell = event.get("event"), event.get("cell")
+    code_cell = type(cell) is int and 0 <= cell < len(cells) and cells[cell].cell_type == "code"
+    if kind == "end":
+        return event
+    if kind == "ready" and isinstance(event.get("protections"), list):
+        return event | {"protections": [str(p)[:40] for p in event["protections"][:20]]}
+    if kind == "failed":
+        return event | {"error": str(event.get("error", ""))[:2000]}
+    if kind == "start" and code_cell:
+        return event
+    if kind == "cell" and code_cell and isinstance(event.get("outputs"), list):
+        if event.get("limit") in (None, *LIMITS) and isinstance(
+            event.get("hidden"), (dict, type(None))
+        ):
+            return event
+    return None
+
+
+def output_from_child(data: object) -> nbformat.NotebookNode:
+    """One output the child reported, if it is a valid nbformat output; else a note on stderr."""
+    try:
+        nbformat.validator.validate(data, ref="output", version=4, version_minor=5)
+        return nbformat.from_dict(data)
+    except Exception:
+        note = "[an output that is not valid in a notebook was left out]\n"
+        return nbformat.v4.new_output("stream", name="stderr", text=note)
