@@ -306,6 +306,9 @@ class SandboxPool:
         return self.reader.closed
 
     def close(self) -> None:
+        """Let the zygote finish its children and exit; one never used need not warm up."""
+        if not self.ready:
+            self.process.kill()
         with contextlib.suppress(BrokenPipeError):
             self.process.stdin.close()
         self.process.wait(timeout=60)
