@@ -33,8 +33,31 @@ c.OverwriteCells.add_missing_cells = True
 
 # Feedback shows each test cell's output (the one-sentence reason of a failed check) but
 # not the hidden tests' source, which nbgrader 0.9.6 otherwise copies into the page.
+# (The kit's variant clears them in test cells only: markers a student types into an
+# answer cell would otherwise stop the feedback of the whole class.)
 c.GenerateFeedback.preprocessors = [
     "nbgrader.preprocessors.GetGrades",
-    "nbgrader.preprocessors.ClearHiddenTests",
+    "gradertests.preprocessors.ClearHiddenTestsOfTestCells",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]
+
+# nbgrader's autograde steps, with one of the kit's before SaveAutoGrades: a value that
+# the student's code displays in a test cell is never read as the cell's score (nbgrader
+# would give full credit for it, or fail the whole run on a number above the points).
+c.Autograde.autograde_preprocessors = [
+    "nbgrader.preprocessors.Execute",
+    "nbgrader.preprocessors.IgnorePattern",
+    "nbconvert.preprocessors.ClearMetadataPreprocessor",
+    "nbgrader.preprocessors.LimitOutput",
+    "gradertests.preprocessors.NoScoresFromOutputs",
+    "nbgrader.preprocessors.SaveAutoGrades",
+    "nbgrader.preprocessors.AssignLatePenalties",
+    "nbgrader.preprocessors.CheckCellMetadata",
+]
+
+# The course secret of `make grade` (and Gradescope's engine): a file outside the
+# repository that only staff can read. With it, every student's hidden inputs are their
+# own, derived from the seed written in the notebook, the student id and the secret; the
+# environment variable GRASPKIT_SECRET_FILE overrides this path. Without it every student
+# gets the inputs of the seed written in the notebook (as under plain `nbgrader autograde`).
+# c.GraspkitGrade.secret_file = "~/.config/graspkit/course-secret"

@@ -13,10 +13,12 @@ Every submission in ``submitted/<student>/<assignment>/`` goes through the steps
    at once): code cells run in an in-process IPython shell, figures drawn inline as in
    a Jupyter kernel; a hidden test cell only calls the student's function on the
    check's cases;
-3. *judge* (here): each hidden cell's outcomes are judged by the check's pure judge,
-   and its output is the pass line or the one-sentence reason on stderr, exactly what
-   the in-kernel check prints under plain ``nbgrader autograde``;
-4. *record* (here): ``LimitOutput``, ``SaveAutoGrades`` and ``AssignLatePenalties``
+3. *judge* (here): the child's results are read as the untrusted data they are
+   (:mod:`gradertests.results`); each hidden cell's outcomes are judged by the check's
+   pure judge, and its only output is the pass line or the one-sentence reason on
+   stderr, exactly what the in-kernel check prints under plain ``nbgrader autograde``;
+4. *record* (here): ``LimitOutput``, the kit's ``NoScoresFromOutputs``,
+   ``SaveAutoGrades`` and ``AssignLatePenalties``
    write the scores into the SQLite gradebook, and the autograded notebook is saved
    where the formgrader and ``nbgrader generate_feedback`` expect it.
 
@@ -32,6 +34,7 @@ report ``reports/<assignment>.html``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import hashlib
 import importlib
@@ -41,6 +44,7 @@ import re
 import secrets
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -52,8 +56,18 @@ from pathlib import Path
 import nbformat
 
 from gradertests.course import REPO_ROOT, Course, present_assignments, topic_of
-from gradertests.harness import Check, Verdict, judge, outcome_from_wire
+from gradertests.harness import Check, Verdict
+from gradertests.results import (
+    JUDGE_SECONDS,
+    LIMIT_REASONS,
+    bounded,
+    event_from_line,
+    output_from_child,
+    verdict_of_result,
+    writable,
+)
 from gradertests.sandbox import LineReader
+from gradertests.seeds import course_secret, hidden_seed
 from gradertests.wire import encode
 
 __all__ = ["Limits", "grade", "main"]
@@ -64,6 +78,8 @@ HIDDEN_CALL = re.compile(
 HIDDEN_REGION = re.compile(r"### BEGIN HIDDEN TESTS\n(.*?)### END HIDDEN TESTS\n?", re.S)
 RECORD = "graspkit-grade.json"
 MAX_RESTARTS = 3
+#: Zygotes started again in one run, at most, after one died (a grader failure beyond).
+MAX_ZYGOTES = 10
 
 
 @dataclass(frozen=True)
@@ -107,6 +123,7 @@ class Job:
     cpu_seconds: float = 0.0
     stopped: str | None = None
     grader_error: str = ""
+    garbled: int = 0  # lines of the results file that were not events (student tampering)
 
 
 # --- preparing a submission -----------------------------------------------------------
@@ -133,6 +150,7 @@ SANITIZE = [
 RECORDERS = [
     "IgnorePattern",
     "LimitOutput",
+    "NoScoresFromOutputs",
     "SaveAutoGrades",
     "AssignLatePenalties",
     "CheckCellMetadata",
@@ -154,26 +172,54 @@ def _grading_inputs(solution: Path, topic: str) -> bytes:
     """
     grader = REPO_ROOT / "gradertests"
     files = [solution, grader / f"{topic}.py", grader / "reference" / f"{topic}.py"]
-    files += [grader / "harness.py"]
+    files += [grader / name for name in ("harness.py", "wire.py", "results.py")]
     return b"".join(path.read_bytes() for path in files if path.exists())
 
 
-def _hidden_cells(notebook: nbformat.NotebookNode) -> dict[int, HiddenCell]:
-    """Find the thin hidden test cells and build their cases (with reference data, kept here)."""
-    hidden = {}
-    for index, cell in enumerate(notebook.cells):
+@functools.cache
+def _hidden_calls(solution: Path) -> dict[str, tuple[str, str, str, int]]:
+    """The thin hidden call of every test cell of the source notebook, by grade id.
+
+    Read from ``solutions/`` once per run, never from a submission: what a student
+    types (even the hidden-test markers, in an answer cell) cannot make a cell hidden.
+    A hidden region not of the thin form is the course's mistake, and stops the run.
+    """
+    calls = {}
+    for cell in nbformat.read(solution, as_version=4).cells:
         meta = cell.metadata.get("nbgrader", {})
         region = HIDDEN_REGION.search(cell.source) if cell.cell_type == "code" else None
         if not region:
             continue
         match = HIDDEN_CALL.search(region.group(1).strip())
-        if not match or not meta.get("grade"):
+        if not match or not meta.get("grade") or meta.get("solution"):
             raise RuntimeError(
-                f"hidden tests of cell {meta.get('grade_id', index)!r} are not of the thin form "
-                "'from gradertests.<topic> import check_<f>' + 'check_<f>(<f>, seed=N)'"
+                f"hidden tests of cell {meta.get('grade_id')!r} in {solution} are not of the thin "
+                "form 'from gradertests.<topic> import check_<f>' + 'check_<f>(<f>, seed=N)'"
             )
         topic, function, argument, seed = match.groups()
-        check, cases = _check_and_cases(topic, function, int(seed))
+        calls[meta["grade_id"]] = (topic, function, argument, int(seed))
+    return calls
+
+
+def _hidden_cells(
+    notebook: nbformat.NotebookNode,
+    calls: dict,
+    assignment: str = "",
+    student: str = "",
+    secret: bytes | None = None,
+) -> dict[int, HiddenCell]:
+    """The submission's test cells that the source notebook's hidden calls grade."""
+    hidden = {}
+    for index, cell in enumerate(notebook.cells):
+        meta = cell.metadata.get("nbgrader", {})
+        if cell.cell_type != "code" or not meta.get("grade") or meta.get("solution"):
+            continue
+        call = calls.get(meta.get("grade_id"))
+        if call is None:
+            continue
+        topic, function, argument, seed = call
+        seed = hidden_seed(seed, assignment, student, secret)
+        check, cases = _check_and_cases(topic, function, seed)
         hidden[index] = HiddenCell(index, meta["grade_id"], check, argument, cases)
     return hidden
 
@@ -242,17 +288,29 @@ class SandboxPool:
             if not self.reader.lines(timeout=300):
                 raise RuntimeError("the sandbox zygote did not start (see its stderr above)")
             self.ready = True
-        self.process.stdin.write(json.dumps(job) + "\n")
-        self.process.stdin.flush()
+        with contextlib.suppress(BrokenPipeError):  # a zygote that died: see `dead`
+            self.process.stdin.write(json.dumps(job) + "\n")
+            self.process.stdin.flush()
 
     def events(self, timeout: float) -> list[dict]:
-        events = [json.loads(line) for line in self.reader.lines(timeout)]
-        if self.reader.closed:
-            raise RuntimeError("the sandbox zygote exited unexpectedly")
-        return events
+        """The zygote's events; after its death (see :attr:`dead`), none."""
+        events = []
+        for line in self.reader.lines(timeout):
+            with contextlib.suppress(ValueError):
+                events.append(json.loads(line))
+        return [e for e in events if isinstance(e, dict) and isinstance(e.get("event"), str)]
+
+    @property
+    def dead(self) -> bool:
+        """Whether the zygote has exited (its children are then on their own)."""
+        return self.reader.closed
 
     def close(self) -> None:
-        self.process.stdin.close()
+        """Let the zygote finish its children and exit; one never used need not warm up."""
+        if not self.ready:
+            self.process.kill()
+        with contextlib.suppress(BrokenPipeError):
+            self.process.stdin.close()
         self.process.wait(timeout=60)
 
 
@@ -277,14 +335,23 @@ class _Attempt:
 
 
 def _read_events(attempt: _Attempt) -> list[dict]:
+    """The child's new complete lines, as events; a line that is not one is counted, skipped.
+
+    Student code can write to the results file the child holds open, so a line may be
+    anything: it can cost the student the cells whose events it spoils, nothing more.
+    """
     events = []
-    with attempt.results.open() as handle:
+    with attempt.results.open("rb") as handle:
         handle.seek(attempt.offset)
         for line in handle:
-            if not line.endswith("\n"):
+            if not line.endswith(b"\n"):
                 break
-            attempt.offset += len(line.encode())
-            events.append(json.loads(line))
+            attempt.offset += len(line)
+            event = event_from_line(line, attempt.job.notebook.cells)
+            if event is None:
+                attempt.job.garbled += 1
+            else:
+                events.append(event)
     return events
 
 
@@ -315,15 +382,13 @@ def _stream(name: str, text: str) -> dict:
     return nbformat.v4.new_output("stream", name=name, text=text + "\n")
 
 
-LIMIT_REASONS = {
-    "time": "ran past the time limit",
-    "memory": "ran out of memory (hit the memory limit)",
-    "output": "printed more than the output limit",
-}
+def _one_line(text: object, width: int = 200) -> str:
+    """Text of the child's (a student's) as one short line."""
+    return " ".join(str(text).split())[:width]
 
 
 def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) -> tuple[list, str]:
-    """The outputs of a hidden test cell, and its one-sentence reason."""
+    """The outputs of a hidden test cell (the grader's verdict alone), and its reason."""
     name = hidden.check.function
     if limit:
         verdict = Verdict(False, f"{name}: {LIMIT_REASONS[limit]} while being tested.", 0)
@@ -334,19 +399,27 @@ def _hidden_outputs(hidden: HiddenCell, result: dict | None, limit: str | None) 
             False, f"{name}: is not defined (was the function renamed or its cell deleted?).", 0
         )
     elif "crashed" in result:
-        verdict = Verdict(False, f"{name}: stopped the tests by raising {result['crashed']}.", 0)
+        verdict = Verdict(
+            False, f"{name}: stopped the tests by raising {_one_line(result['crashed'])}.", 0
+        )
     else:
-        try:
-            outcomes = [outcome_from_wire(o) for o in result["outcomes"]]
-            verdict = judge(hidden.check, hidden.cases, outcomes)
-        except (ValueError, TypeError, KeyError):
-            verdict = Verdict(False, f"{name}: returned results that could not be read.", 0)
+        verdict = bounded(lambda: verdict_of_result(hidden, result), JUDGE_SECONDS) or Verdict(
+            False,
+            f"{name}: returned results the grader could not read or judge "
+            f"within {JUDGE_SECONDS:g} s.",
+            0,
+        )
     stream = "stdout" if verdict.passed else "stderr"
     return [_stream(stream, verdict.reason)], ("" if verdict.passed else verdict.reason)
 
 
 def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
-    """Put every cell's outputs into the notebook; return reasons and limits per graded cell."""
+    """Put every cell's outputs into the notebook; return reasons and limits per graded cell.
+
+    A hidden test cell shows the grader's verdict alone: whatever the student's
+    function displayed while it was tested (a value nbgrader would score, the hidden
+    inputs) is left out.
+    """
     reasons, limits, count = {}, {}, 0
     for index, cell in enumerate(job.notebook.cells):
         if cell.cell_type != "code":
@@ -360,17 +433,17 @@ def _fill_outputs(job: Job) -> tuple[dict[str, str], dict[str, str]]:
             cell.outputs = [_stream("stderr", text)]
             reasons[grade_id], limits[grade_id] = text, limit
             continue
-        cell.outputs = [nbformat.from_dict(o) for o in result["outputs"]]
         cell.execution_count = count
         if result.get("limit"):
             limits[grade_id] = result["limit"]
         if index in job.hidden:
-            outputs, reason = _hidden_outputs(
+            cell.outputs, reason = _hidden_outputs(
                 job.hidden[index], result.get("hidden"), result.get("limit")
             )
-            cell.outputs.extend(outputs)
             if reason:
                 reasons[grade_id] = reason
+        else:
+            cell.outputs = [output_from_child(o) for o in result["outputs"]]
     return reasons, limits
 
 
@@ -378,14 +451,19 @@ def _record(course: Course, job: Job, recorders: list) -> dict:
     """Save the grades with nbgrader, write the autograded notebook and the grade record."""
     reasons, limits = _fill_outputs(job)
     notebook, resources = job.notebook, job.resources
-    for preprocessor in recorders:
-        notebook, resources = preprocessor(notebook, resources)
+    try:
+        for preprocessor in recorders:
+            notebook, resources = preprocessor(notebook, resources)
+    except Exception as exc:  # nbgrader met something in this notebook it cannot score
+        reason = f"the graded notebook could not be scored by nbgrader ({type(exc).__name__})"
+        _zero_grades(course, job.assignment, job.student)
+        reasons, limits = {"notebook": reason}, {"notebook": "unscorable"}
     target = course.path("autograded", job.assignment, job.student)
     target.parent.mkdir(parents=True, exist_ok=True)
     source_dir = course.path("submitted", job.assignment, job.student).parent
     for extra in source_dir.iterdir():
-        if extra.is_file() and extra.suffix != ".ipynb":
-            shutil.copy(extra, target.parent / extra.name)
+        if _regular_file(extra) and extra.suffix != ".ipynb":
+            shutil.copyfile(extra, target.parent / extra.name, follow_symlinks=False)
     temporary = target.with_suffix(".partial")
     nbformat.write(notebook, temporary)
     temporary.replace(target)
@@ -399,6 +477,8 @@ def _record(course: Course, job: Job, recorders: list) -> dict:
     }
     if job.grader_error:
         record["grader_error"] = job.grader_error
+    if job.garbled:
+        record["garbled_lines"] = job.garbled
     (target.parent / RECORD).write_text(json.dumps(record, indent=1))
     return record
 
@@ -452,22 +532,28 @@ def _ensure_assignment(course: Course, assignment: str) -> None:
     course.nbgrader("generate_assignment", assignment, "--force")
 
 
-def _register(course: Course, config, assignment: str, student: str) -> None:
-    """What ``nbgrader autograde`` does before converting: the student and the submission."""
+def _register(
+    course: Course, config, assignment: str, student: str, timestamp: bool = True
+) -> None:
+    """What ``nbgrader autograde`` does before converting: the student and the submission.
+
+    The timestamp is read from the submission's ``timestamp.txt`` (which a student's
+    ``nbgrader submit`` writes) unless ``timestamp`` is false.
+    """
     from nbgrader.api import Gradebook
     from nbgrader.coursedir import CourseDirectory
 
     coursedir = CourseDirectory(config=config, root=str(course.root))
     submitted = course.path("submitted", assignment, student).parent
-    timestamp = coursedir.get_existing_timestamp(str(submitted))
+    timestamp = timestamp and coursedir.get_existing_timestamp(str(submitted))
     with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
         gradebook.update_or_create_student(student)
         extra = {"timestamp": timestamp} if timestamp else {}
         gradebook.update_or_create_submission(assignment, student, **extra)
 
 
-def _zero_unreadable(course: Course, assignment: str, student: str, reason: str) -> dict:
-    """Give every graded cell 0 when the submission is not a notebook nbgrader can read."""
+def _zero_grades(course: Course, assignment: str, student: str) -> None:
+    """Give every graded cell of a submission 0 in the gradebook."""
     from nbgrader.api import Gradebook
 
     with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
@@ -476,18 +562,52 @@ def _zero_unreadable(course: Course, assignment: str, student: str, reason: str)
             grade.auto_score = 0
             grade.needs_manual_grade = False
         gradebook.db.commit()
+
+
+def _zero_unreadable(course: Course, assignment: str, student: str, reason: str) -> dict:
+    """Give every graded cell 0 when the submission is not a notebook nbgrader can read."""
+    _zero_grades(course, assignment, student)
     return {"reasons": {"notebook": reason}, "limits": {"notebook": "unreadable"}}
 
 
-def _prepare(course: Course, config, assignment: str, student: str, sanitizers) -> Job | dict:
+def _regular_file(path: Path) -> bool:
+    """Whether ``path`` is a regular file itself, not a symbolic link to one."""
+    try:
+        return stat.S_ISREG(path.lstat().st_mode)
+    except OSError:
+        return False
+
+
+def _read_submission(course: Course, assignment: str, student: str) -> bytes | None:
+    """The submitted notebook's bytes, or None when it or a folder above it is a link.
+
+    A link could point at anything the grader can read (a classmate's notebook, the
+    solution); it is never followed.
+    """
     path = course.path("submitted", assignment, student)
-    raw = path.read_bytes()
-    inputs = _grading_inputs(course.path("solutions", assignment), topic_of(assignment))
-    fingerprint = _fingerprint(raw, inputs)
+    if any(p.is_symlink() for p in (path.parent.parent, path.parent)):
+        return None
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return None
+    with os.fdopen(fd, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+            return None
+        return handle.read()
+
+
+def _prepare(
+    course: Course, config, assignment: str, student: str, sanitizers, secret: bytes | None = None
+) -> Job | dict:
+    raw = _read_submission(course, assignment, student)
+    solution = course.path("solutions", assignment)
+    calls = _hidden_calls(solution)
+    inputs = _grading_inputs(solution, topic_of(assignment))
+    fingerprint = _fingerprint(raw or b"not a regular file", inputs, secret or b"")
     record = course.path("autograded", assignment, student).parent / RECORD
     if record.exists() and json.loads(record.read_text()).get("fingerprint") == fingerprint:
         return {"skipped": True}
-    _register(course, config, assignment, student)
     resources = {
         "nbgrader": {
             "db_url": f"sqlite:///{course.root / 'gradebook.db'}",
@@ -497,13 +617,19 @@ def _prepare(course: Course, config, assignment: str, student: str, sanitizers) 
         }
     }
     try:
-        notebook = nbformat.reads(raw.decode("utf-8", errors="replace"), as_version=4)
+        _register(course, config, assignment, student)
+        if raw is None:
+            raise OSError("the submission is a link or not a regular file")
+        text = json.dumps(writable(json.loads(raw.decode("utf-8", errors="replace"))))
+        notebook = nbformat.reads(text, as_version=4)
         for sanitizer in sanitizers:
             notebook, resources = sanitizer(notebook, resources)
     except Exception as exc:  # a broken submission, not a broken grader
         reason = f"the submission is not a notebook nbgrader can read ({type(exc).__name__})"
+        _register(course, config, assignment, student, timestamp=False)
         return _zero_unreadable(course, assignment, student, reason) | {"fingerprint": fingerprint}
-    return Job(student, assignment, notebook, resources, fingerprint, _hidden_cells(notebook))
+    hidden = _hidden_cells(notebook, calls, assignment, student, secret)
+    return Job(student, assignment, notebook, resources, fingerprint, hidden)
 
 
 def _submissions(course: Course, assignment: str) -> list[str]:
@@ -518,12 +644,18 @@ def grade(
     force: bool = False,
     limits: Limits = Limits(),
     feedback: bool = True,
+    per_student_seeds: bool = True,
 ) -> dict[str, dict[str, dict]]:
-    """Grade every submission of ``assignments``; return each submission's grade record."""
+    """Grade every submission of ``assignments``; return each submission's grade record.
+
+    With ``per_student_seeds`` and a course secret (:func:`course_secret`), every
+    student's hidden inputs are their own.
+    """
     course = Course(course_root)
     bin_dir = str(Path(sys.executable).parent)  # nbgrader's gradebook calls `alembic`
     os.environ["PATH"] = bin_dir + os.pathsep + os.environ.get("PATH", "")
     config = _load_config(course)
+    secret = course_secret(config) if per_student_seeds else None
     assignments = assignments or [a for a in present_assignments() if _submissions(course, a)]
     jobs = jobs or os.cpu_count() or 1
     if force:
@@ -539,7 +671,7 @@ def grade(
 
     def prepare(assignment: str, student: str) -> Job | None:
         """Sanitize one submission for the sandbox, or record it at once if it cannot run."""
-        prepared = _prepare(course, config, assignment, student, sanitizers)
+        prepared = _prepare(course, config, assignment, student, sanitizers, secret)
         if isinstance(prepared, Job):
             return prepared
         if not prepared.get("skipped"):
@@ -620,7 +752,10 @@ def _feedback_for(args: tuple) -> None:
     converter.force = True
     for student in students:
         coursedir.student_id = student
-        converter.start()
+        try:
+            converter.start()
+        except Exception as exc:  # one page that cannot be made must not cost the others theirs
+            print(f"no feedback page for {student}: {type(exc).__name__}", file=sys.stderr)
 
 
 def _generate_feedback(course: Course, config, assignment: str, students: list[str], jobs: int):
@@ -673,10 +808,15 @@ def _run_all(
     hide, hide_roots = _hidden_paths(course)
     running: dict[str, _Attempt] = {}
     by_pid: dict[int, str] = {}
-    counter = 0
+    suspects: set[int] = set()  # jobs that ran when a zygote died: they now run alone
+    counter = zygotes = 0
     try:
         while todo or running:
             while todo and len(running) < jobs:
+                if running and (
+                    id(todo[0]) in suspects or any(id(a.job) in suspects for a in running.values())
+                ):
+                    break
                 job = todo.popleft()
                 if not isinstance(job, Job):
                     job = prepare(*job)
@@ -704,6 +844,14 @@ def _run_all(
                 )
                 job.results = {}
                 running[attempt_id] = _Attempt(job, results, time.monotonic())
+            if pool.dead:
+                zygotes += 1
+                if zygotes > MAX_ZYGOTES:
+                    raise RuntimeError("the sandbox zygote keeps dying (see its stderr above)")
+                _zygote_died(course, running, todo, suspects, recorders, graded, progress)
+                pool.close()
+                pool = SandboxPool()
+                continue
             for event in pool.events(timeout=0.05):
                 attempt = running.get(event.get("id"))
                 if attempt is None:
@@ -738,6 +886,31 @@ def _run_all(
     finally:
         pool.close()
     return graded
+
+
+def _zygote_died(course, running, todo, suspects, recorders, graded, progress) -> None:
+    """After the zygote's death, run again every notebook that was running.
+
+    Which child killed it is known only when one ran alone: that one is treated as a
+    child that died in its cell (run again without it). Otherwise each notebook that
+    was running is run again, alone, so that an honest classmate loses nothing.
+    """
+    alone = len(running) == 1
+    for attempt in list(running.values()):
+        if attempt.pid:
+            _kill(attempt.pid)
+        job = attempt.job
+        if alone and id(job) in suspects:
+            finished = _absorb(attempt, _read_events(attempt))
+            if not _retry(attempt, finished):
+                job.stopped = job.stopped or "the sandbox died while it ran this notebook"
+                _record(course, job, recorders)
+                graded.append(job)
+                progress.step()
+                continue
+        suspects.add(id(job))
+        todo.appendleft(job)
+    running.clear()
 
 
 def _private_workdir(scratch: Path) -> Path:
