@@ -1,39 +1,63 @@
 # graspkit: every command creates .venv and installs the kit into it when needed,
-# so a fresh machine needs only python3.
+# with the pinned versions of constraints.txt, so a fresh machine needs only python3.
 
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+LOCK := constraints.txt
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
-LAB_DIR ?= notebooks
 COURSE ?= $(CURDIR)
+# make lab: the students' folder (fetched assignments land here); LAB_DIR=solutions for staff.
+LAB_DIR ?= work
+LAB_MODE ?= $(if $(filter solutions solutions/,$(LAB_DIR)),staff,student)
+# ID=<assignment id>: the assignment of publish, collect and release-feedback; for
+# release and demo, only that one (default: all).
+ID ?=
+NBGRADER := PYTHONPATH=$(CURDIR) $(VENV)/bin/nbgrader
 
-.PHONY: help venv release demo test lint lab lectures grade gradescope bench clean
+.PHONY: help venv lock release demo test lint lab lectures grade gradescope bench clean \
+	publish collect release-feedback need-id
 
 help:
 	@echo "make demo     release the notebooks, grade the sample class, print the scores"
 	@echo "make test     the whole suite: ruff, doctests, tests/, gradertests"
-	@echo "make release  regenerate notebooks/ from solutions/ with nbgrader"
-	@echo "make lab      open JupyterLab on the student notebooks (LAB_DIR=solutions for staff)"
-	@echo "make lectures run the solved walkthroughs into a static site, build/lectures/"
+	@echo "make lab      JupyterLab for students in work/ (LAB_DIR=solutions: staff, every tool)"
+	@echo "make release  regenerate notebooks/ from solutions/ with nbgrader (ID=... for one)"
+	@echo "make publish ID=...          put a release in the exchange for students to fetch"
+	@echo "make collect ID=...          take the students' submissions from the exchange"
 	@echo "make grade    grade every submission in COURSE/submitted/ (GRADE_ARGS='--jobs 4 ...')"
+	@echo "make release-feedback ID=... put the feedback pages in the exchange for students"
+	@echo "make lectures run the solved walkthroughs into a static site, build/lectures/"
 	@echo "make gradescope  dist/gradescope/autograder.zip for Gradescope (GRADESCOPE_ARGS='--assignment ID')"
 	@echo "make bench    benchmarks: class grading against plain nbgrader, notebook and import times"
+	@echo "make lock     refresh constraints.txt: the newest versions that install together"
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet --constraint $(LOCK) -e '.[dev]'
 	touch $@
 
 venv: $(STAMP)
 
+# A fresh venv with the newest releases that satisfy pyproject.toml, frozen.
+lock:
+	rm -rf build/lock-venv
+	$(PYTHON) -m venv build/lock-venv
+	build/lock-venv/bin/python -m pip install --quiet --upgrade pip
+	build/lock-venv/bin/python -m pip install --quiet -e '.[dev]'
+	{ echo "# The pinned versions every install of the kit uses (make, CI, Gradescope)."; \
+	  echo "# Refresh with 'make lock' after changing the dependencies in pyproject.toml."; \
+	  build/lock-venv/bin/python -m pip freeze --exclude-editable; } > $(LOCK)
+	rm -rf build/lock-venv
+	@echo "wrote $(LOCK); the next make command reinstalls .venv from it"
+
 release: $(STAMP)
-	$(PY) -m gradertests.release
+	$(PY) -m gradertests.release $(ID)
 
 demo: release
-	$(PY) -m gradertests.demo
+	$(PY) -m gradertests.demo $(ID) $(DEMO_ARGS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
@@ -41,6 +65,21 @@ lint: $(STAMP)
 
 test: lint
 	PYTHONPATH=$(CURDIR) MPLBACKEND=Agg $(PY) -m pytest -n $(JOBS) --dist loadgroup
+
+lab: $(STAMP)
+	$(PY) -m gradertests.lab --mode $(LAB_MODE) $(LAB_DIR) -- $(LAB_ARGS)
+
+need-id:
+	@test -n "$(ID)" || { echo "say which assignment: ID=<assignment id>, e.g. ID=01_convex_optimization"; exit 2; }
+
+publish: need-id $(STAMP)
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.publish $(ID)
+
+collect: need-id $(STAMP)
+	$(NBGRADER) collect $(ID) --update
+
+release-feedback: need-id $(STAMP)
+	$(NBGRADER) release_feedback $(ID)
 
 grade: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grade --course $(COURSE) $(GRADE_ARGS)
@@ -51,9 +90,6 @@ gradescope: $(STAMP)
 bench: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench_grading $(BENCH_ARGS)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench_notebooks
-
-lab: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(VENV)/bin/jupyter lab $(LAB_DIR)
 
 lectures: $(STAMP)
 	$(PY) -m gradertests.lectures

@@ -1,6 +1,11 @@
 """nbgrader configuration of the graspkit course (read by every nbgrader command run here)."""
 
+import os
+
 c = get_config()  # noqa: F821 -- injected by nbgrader's config loader
+
+# The course folder is the folder of this file (a copy of it makes its own course).
+COURSE_ROOT = os.path.dirname(os.path.abspath(__file__))
 
 c.CourseDirectory.course_id = "graspkit"
 c.CourseDirectory.source_directory = "solutions"
@@ -9,6 +14,14 @@ c.CourseDirectory.submitted_directory = "submitted"
 c.CourseDirectory.autograded_directory = "autograded"
 c.CourseDirectory.feedback_directory = "feedback"
 # The default gradebook: SQLite, in gradebook.db at the course root.
+
+# The exchange: where `make publish` puts a release for students to fetch, where their
+# submissions wait for `make collect`, and where `make release-feedback` leaves feedback.
+# Default: exchange/ inside the course, created by the first `make publish` (or `make
+# lab`). On a shared server, point it at a folder every student can write, for example
+# "/srv/nbgrader/exchange", here or with the environment variable GRASPKIT_EXCHANGE.
+EXCHANGE = os.environ.get("GRASPKIT_EXCHANGE") or os.path.join(COURSE_ROOT, "exchange")
+c.Exchange.root = EXCHANGE
 
 # The course's assignments, in teaching order. nbgrader itself learns of an assignment
 # when `nbgrader generate_assignment` first runs on it; the kit's commands read this list.
@@ -20,11 +33,46 @@ ASSIGNMENTS = [
     "05_contact_forces",
 ]
 
+# When each assignment is due (UTC); change the dates here, once per term. A release may
+# hand out, in its locked cells, working versions of what students write in an earlier
+# assignment: `make publish` refuses to publish it while any of those assignments is not
+# past its due date. It finds a function of the same name as a graded function of another
+# assignment by itself; GIVES_AWAY declares the rest (05's soft_finger_grasp_map is the
+# grasp_map of 03 for soft fingers).
+GIVES_AWAY = {"05_contact_forces": ["03_grasp_map", "04_friction_cones"]}
+DUE = {
+    "01_convex_optimization": "2027-02-05 23:59:00 UTC",
+    "02_wrenches": "2027-02-19 23:59:00 UTC",
+    "03_grasp_map": "2027-03-05 23:59:00 UTC",
+    "04_friction_cones": "2027-03-19 23:59:00 UTC",
+    "05_contact_forces": "2027-04-02 23:59:00 UTC",
+}
+
 # cvxpy problems and the first import of cvxpy take longer than nbgrader's 30 s default
 # on a slow machine; a cell that needs more than two minutes is a runaway.
 c.Execute.timeout = 120
 # Solution regions and hidden tests use nbgrader's default markers:
 #   ### BEGIN SOLUTION / ### END SOLUTION, ### BEGIN HIDDEN TESTS / ### END HIDDEN TESTS.
+
+# nbgrader's release steps, and one more: every visible test cell (a test cell of 0
+# points) gets the tag `raises-exception`, so Run All in a fresh release goes on past a
+# test of a function not written yet (JupyterLab and nbclient honour the tag), while
+# Validate still reports the failed test.
+c.GenerateAssignment.preprocessors = [
+    "nbgrader.preprocessors.IncludeHeaderFooter",
+    "nbgrader.preprocessors.InstantiateTests",
+    "nbgrader.preprocessors.LockCells",
+    "nbgrader.preprocessors.ClearSolutions",
+    "nbgrader.preprocessors.ClearOutput",
+    "nbgrader.preprocessors.CheckCellMetadata",
+    "nbgrader.preprocessors.ComputeChecksums",
+    "nbgrader.preprocessors.SaveCells",
+    "nbgrader.preprocessors.ClearHiddenTests",
+    "nbgrader.preprocessors.ClearMarkScheme",
+    "nbgrader.preprocessors.ComputeChecksums",
+    "nbgrader.preprocessors.CheckCellMetadata",
+    "gradertests.release.TagVisibleTests",
+]
 
 # A student who deletes a graded cell gains nothing: autograde puts the cell back from the
 # source (test cells with their hidden tests, answer cells empty) and grades it.

@@ -62,6 +62,7 @@ def score_table(scores: dict[str, dict[str, dict[str, CellScore]]]) -> str:
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point: ``python -m gradertests.demo``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
     parser.add_argument(
         "--dir", type=Path, default=REPO_ROOT / "build" / "demo", help="course folder"
     )
@@ -69,7 +70,7 @@ def main(argv: list[str] | None = None) -> None:
     shutil.rmtree(args.dir, ignore_errors=True)
     course = Course.create(args.dir)
     scores = {}
-    for assignment in present_assignments():
+    for assignment in args.assignments or present_assignments():
         solution = nbformat.read(course.path("solutions", assignment), as_version=4)
         print(f"grading {assignment} ...", flush=True)
         scores[assignment] = grade_class(

@@ -184,7 +184,7 @@ def _check_and_cases(topic: str, function: str, seed: int) -> tuple[Check, list]
     from graspkit.checks import quiet
 
     check = importlib.import_module(f"gradertests.{topic}").CHECKS[function]
-    with quiet():
+    with quiet(prints=False):
         return check, list(check.make_cases(seed))
 
 

@@ -8,17 +8,18 @@ staff upload as a programming assignment's autograder. At the root of the archiv
 
 - ``setup.sh``, which Gradescope runs once, as root, when it builds the image: it
   finds (or installs with apt) a Python of 3.11 or newer, makes a virtual environment
-  in ``/opt/graspkit/venv`` and installs the kit there with its dependencies (a venv,
-  because Ubuntu's own Python refuses ``pip install`` since 23.04);
+  in ``/opt/graspkit/venv`` and installs the kit there with its dependencies at the
+  pinned versions of ``constraints.txt`` (a venv, because Ubuntu's own Python refuses
+  ``pip install`` since 23.04);
 - ``run_autograder``, which Gradescope runs once per submission: it starts
   ``python -m gradertests.gradescope run`` from ``/autograder/source`` (environment
   variables ``AUTOGRADER_ROOT``, default ``/autograder``, and ``PYTHON``, default the
   venv's Python, else ``python3``, let a test run it anywhere);
 - ``gradescope.json``, the assignments this archive grades;
-- what grading needs: ``pyproject.toml``, ``README.md``, ``nbgrader_config.py``,
-  ``lib/graspkit/``, ``gradertests/`` (without its tests) and the instructor notebooks
-  ``solutions/<id>/`` (nbgrader takes the test cells from them; student code never sees
-  them, see below).
+- what grading needs: ``pyproject.toml``, ``constraints.txt``, ``README.md``,
+  ``nbgrader_config.py``, ``lib/graspkit/``, ``gradertests/`` (without its tests) and
+  the instructor notebooks ``solutions/<id>/`` (nbgrader takes the test cells from
+  them; student code never sees them, see below).
 
 :func:`run` grades the one submission of the container with the engine of ``make
 grade`` (:func:`gradertests.grade.grade`: sanitize with nbgrader's preprocessors, run
@@ -113,7 +114,8 @@ if ! "$python" -c 'import ensurepip, venv' >/dev/null 2>&1; then
 fi
 "$python" -m venv "$VENV"
 "$VENV/bin/python" -m pip install --upgrade pip
-"$VENV/bin/python" -m pip install /autograder/source
+# The same pinned versions as every other install of the kit (make, CI): constraints.txt.
+"$VENV/bin/python" -m pip install /autograder/source --constraint /autograder/source/constraints.txt
 "$VENV/bin/python" -c 'import graspkit, nbgrader, cvxpy'
 """
 
@@ -143,7 +145,7 @@ exec "$PYTHON" -m gradertests.gradescope run "$@"
 
 def _kit_files(assignments: list[str]) -> list[str]:
     """The repository files the autograder needs, as paths relative to the repository."""
-    files = ["pyproject.toml", "README.md", "nbgrader_config.py"]
+    files = ["pyproject.toml", "constraints.txt", "README.md", "nbgrader_config.py"]
     trees = ["lib/graspkit", "gradertests"] + [f"solutions/{a}" for a in assignments]
     for tree in trees:
         for path in sorted((REPO_ROOT / tree).rglob("*")):

@@ -193,7 +193,7 @@ def evaluate(
                 name: _Spy(name, helper) for name, helper in originals.items() if callable(helper)
             }
             namespace.update(spies)
-            with quiet():
+            with quiet(prints=False):
                 outcome = _call(func, case.args, case.kwargs)
             calls = tuple(call for spy in spies.values() for call in spy.calls)
             outcomes.append(Outcome(outcome.value, outcome.error, outcome.message, calls))
@@ -207,7 +207,7 @@ def evaluate(
 def judge(check: Check, cases: Sequence[Case], outcomes: Sequence[Outcome]) -> Verdict:
     """Judge every outcome; the first failure gives the verdict's reason."""
     for case, outcome in zip(cases, outcomes, strict=True):
-        with quiet():
+        with quiet(prints=False):
             problem = check.judge_case(case, outcome)
         if problem is not None:
             return Verdict(False, f"{check.function}: {problem}, on {case.kind}.", len(cases))
@@ -218,7 +218,7 @@ def verdict_of(check: Check, func: Callable[..., Any], seed: int) -> Verdict:
     """Make the cases for ``seed``, evaluate ``func`` on them and judge the outcomes."""
     if not callable(func):
         return Verdict(False, f"{check.function}: is not a function.", 0)
-    with quiet():  # reference solves may print (OSQP does)
+    with quiet(prints=False):  # reference solves may print (OSQP does)
         cases = check.make_cases(seed)
     return judge(check, cases, evaluate(func, cases, check.spies))
 

@@ -2,9 +2,9 @@
 
 Each ``assert_*`` function raises ``AssertionError`` with a message that names the
 property that failed (feasibility, an objective value, a residual, a shape), so a
-student knows what to look at. :func:`quiet` runs code with its printed output,
-warnings and solver logs held back, so that chatter from a correct answer is not
-mistaken for a failure by the autograder.
+student knows what to look at. :func:`quiet` runs code with its warnings and solver
+logs held back, so that chatter from a correct answer is not mistaken for a failure
+by the autograder, while the student's own prints still show.
 
 Nothing here computes an answer: the checks only look at what they are given.
 """
@@ -57,36 +57,47 @@ def _fds_silenced() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def quiet() -> Iterator[io.StringIO]:
-    r"""Hold back printed output, warnings, log records and solver output.
+def quiet(prints: bool = True) -> Iterator[io.StringIO]:
+    r"""Hold back warnings, log records, ``stderr`` and solver output.
 
-    Everything written to ``sys.stdout``/``sys.stderr`` goes to the ``StringIO``
-    the context yields; output of compiled code is discarded; warnings are ignored
-    and logging is disabled for the duration.
+    The visible tests call the student's function inside ``quiet()``: what the function
+    itself prints (``print`` writes to ``sys.stdout``) is shown, after the block, so a
+    student can debug with prints; everything else is held back, so that chatter from
+    a correct answer is not mistaken for a failure. ``quiet(prints=False)`` holds the
+    prints back too (the hidden tests use it). Text written to ``sys.stderr`` (and to
+    ``sys.stdout`` when it is held) goes to the ``StringIO`` the context yields; output
+    of compiled code (solver logs) is discarded; warnings are ignored and logging is
+    disabled for the duration.
 
     Examples
     --------
     >>> import warnings
-    >>> with quiet() as held:
-    ...     print("solver chatter")
+    >>> with quiet():
+    ...     print("a print of my own")
     ...     warnings.warn("a warning nobody sees")
+    a print of my own
+    >>> with quiet(prints=False) as held:
+    ...     print("solver chatter")
     >>> held.getvalue()
     'solver chatter\n'
     """
     held = io.StringIO()
+    printed = io.StringIO() if prints else held
     previous_disable = logging.root.manager.disable
     logging.disable(logging.CRITICAL)
     try:
         with (
             warnings.catch_warnings(),
             _fds_silenced(),
-            contextlib.redirect_stdout(held),
+            contextlib.redirect_stdout(printed),
             contextlib.redirect_stderr(held),
         ):
             warnings.simplefilter("ignore")
             yield held
     finally:
         logging.disable(previous_disable)
+        if prints and printed.getvalue():
+            sys.stdout.write(printed.getvalue())
 
 
 def assert_shape(x: object, shape: tuple[int, ...], name: str = "x") -> np.ndarray:

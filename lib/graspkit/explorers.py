@@ -204,7 +204,7 @@ def _call(name: str, function: Callable | None, args: Sequence, expect: Callable
     if function is None:
         return None, f"{name}: not given"
     try:
-        with quiet():
+        with quiet(prints=False):
             value = function(*args)
     except NotImplementedError as error:
         hint = f": {error}" if str(error) else " (write it in its exercise first)"
