@@ -14,7 +14,8 @@ LAB_MODE ?= $(if $(filter solutions solutions/,$(LAB_DIR)),staff,student)
 # ID=<assignment id>: the assignment of publish, collect and release-feedback; for
 # release and demo, only that one (default: all).
 ID ?=
-NBGRADER := PYTHONPATH=$(CURDIR) $(VENV)/bin/nbgrader
+# nbgrader's gradebook runs `alembic`, so the venv's bin goes first on PATH.
+NBGRADER := PATH="$(CURDIR)/$(VENV)/bin:$$PATH" PYTHONPATH=$(CURDIR) $(VENV)/bin/nbgrader
 
 .PHONY: help venv lock release demo test lint lab lectures grade gradescope bench clean \
 	publish collect release-feedback need-id

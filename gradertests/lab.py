@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.mode == "staff":  # the hidden tests of the instructor notebooks import gradertests
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
     argv = command(directory, lab_args, is_root=os.geteuid() == 0)
-    print(f"JupyterLab for {args.mode}s in {directory}/", flush=True)
+    print(f"JupyterLab for {args.mode}s in {directory}/: {' '.join(argv[1:])}", flush=True)
     # The Assignment List fetches into the server's working folder (nbgrader reads its
     # Exchange.assignment_dir, ".", there), so the server starts in the folder it serves.
     os.chdir(directory)

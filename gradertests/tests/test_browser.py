@@ -90,6 +90,7 @@ if _why_no_browser():
 
 os.environ["PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD"] = "1"
 from playwright.sync_api import Page, sync_playwright  # noqa: E402
+from playwright.sync_api import TimeoutError as PlaywrightTimeout  # noqa: E402
 
 
 def _free_port() -> int:
@@ -254,8 +255,16 @@ def open_notebook(page: Page, lab: Lab, path: str) -> None:
 
 def run_all_cells(page: Page, timeout: float = 90) -> None:
     """Run > Run All Cells, then wait until the kernel is idle with nothing queued."""
-    page.get_by_role("menuitem", name="Run", exact=True).click()
-    page.get_by_role("menuitem", name="Run All Cells", exact=True).click()
+    for attempt in range(3):  # on a loaded machine the menu may open late: open it again
+        page.get_by_role("menuitem", name="Run", exact=True).click()
+        item = page.locator(".lm-Menu").get_by_text("Run All Cells", exact=True)
+        try:
+            item.click(timeout=20 * SECONDS)
+            break
+        except PlaywrightTimeout:
+            if attempt == 2:
+                raise
+            page.keyboard.press("Escape")
     page.wait_for_function(
         """(panel) => {
             const root = document.querySelector(panel);
