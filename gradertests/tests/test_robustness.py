@@ -126,7 +126,7 @@ def _cases(assignment, name, check) -> list:
     if key not in _CASES:
         from graspkit.checks import quiet
 
-        with quiet():
+        with quiet(prints=False):
             _CASES[key] = list(check.make_cases(7))
     return _CASES[key]
 
