@@ -1,5 +1,8 @@
 """nbgrader configuration of the graspkit course (read by every nbgrader command run here)."""
 
+import importlib.util
+import os
+
 c = get_config()  # noqa: F821 -- injected by nbgrader's config loader
 
 c.CourseDirectory.course_id = "graspkit"
@@ -30,10 +33,22 @@ c.Execute.timeout = 120
 # source (test cells with their hidden tests, answer cells empty) and grades it.
 c.OverwriteCells.add_missing_cells = True
 
-# Feedback shows each test cell's output (the one-sentence reason of a failed check) but
-# not the hidden tests' source, which nbgrader 0.9.6 otherwise copies into the page.
+# Feedback pages (gradertests/feedback.py says what each step does): a table of the graded
+# questions on top (points, and "passed", the check's one-sentence reason or "awaiting hand
+# grading"), the test cells' output but not the hidden tests' source (which nbgrader 0.9.6
+# otherwise copies into the page), and MathJax inline so the page typesets math offline.
+# The steps and the template come with `gradertests`, which only staff have: a student's
+# Lab reads this file too and never generates feedback.
 c.GenerateFeedback.preprocessors = [
-    "nbgrader.preprocessors.GetGrades",
+    "gradertests.feedback.GetGradesForFeedback",
     "nbgrader.preprocessors.ClearHiddenTests",
+    "gradertests.feedback.QuestionTable",
+    "gradertests.feedback.InlineMathJax",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]
+_grader = importlib.util.find_spec("gradertests")
+if _grader is not None:
+    c.HTMLExporter.template_name = "graspkit_feedback"
+    c.HTMLExporter.extra_template_basedirs = [
+        os.path.join(os.path.dirname(_grader.origin), "templates")
+    ]

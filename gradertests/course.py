@@ -96,12 +96,17 @@ class Course:
         return cls(root)
 
     def environment(self) -> dict[str, str]:
-        """The environment of nbgrader and its kernels: this Python, gradertests importable."""
+        """The environment of nbgrader and its kernels: this Python, gradertests importable.
+
+        ``MPLBACKEND`` is removed, so a kernel draws figures with matplotlib's inline
+        backend as in Jupyter: the autograded notebooks and the feedback pages carry the
+        student's figures.
+        """
         env = dict(os.environ)
         bin_dir = str(Path(sys.executable).parent)
         env["PATH"] = bin_dir + os.pathsep + env.get("PATH", "")
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
-        env["MPLBACKEND"] = "Agg"
+        env.pop("MPLBACKEND", None)
         return env
 
     def nbgrader(self, *args: str) -> subprocess.CompletedProcess:
