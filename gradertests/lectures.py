@@ -9,27 +9,28 @@ declared pipeline of nbconvert preprocessors, then nbconvert's ``HTMLExporter``:
    / ``### END SOLUTION`` marker lines;
 3. :class:`ClearRubrics` cuts the rubric (a line ``---`` then ``**Rubric``...) off every
    written answer, keeping the model answer;
-4. :class:`ExecuteInFreshKernel` runs the notebook top to bottom in a new kernel (nbclient,
-   errors fatal, widget state stored so ipywidgets render without a kernel), with the
-   repository root on ``PYTHONPATH`` and ``MPLBACKEND`` unset, so figures come from the
-   kernel's inline backend and are embedded in the page as base64 PNG.
+4. :class:`SiteLinks` points the notebooks' links to ``conventions.md`` (the copy beside
+   each notebook) at the site's ``conventions.html``;
+5. :class:`ExecuteInFreshKernel` runs the notebook top to bottom in a new kernel (nbclient,
+   errors fatal, widget state stored in the notebook), with the repository root on
+   ``PYTHONPATH`` and ``MPLBACKEND`` unset, so figures come from the kernel's inline
+   backend and are embedded in the page as base64 PNG.
 
-The site, ``build/lectures/`` by default, has an ``index.html`` listing one page per
-walkthrough under the title of its first heading. Nothing is fetched while building.
-Math is typeset by MathJax when a page is viewed: from a copy shipped next to the pages
-(``mathjax/``, taken from the ``jupyter-server-mathjax`` package) when that package is
-installed, else from the public CDN nbconvert uses by default. Pages that hold
-ipywidgets load the widget renderer from its CDN when viewed; their figures are plain
-PNG outputs and show without it.
+The site, ``build/lectures/`` by default, is one page per walkthrough (under the title
+of its first heading) between an ``index.html`` and ``conventions.html`` (the course's
+``docs/conventions.md``, the page every notebook links to); every page has a contents
+bar and previous/next links (template ``templates/graspkit_lecture``). Nothing is
+fetched while building or viewing: math is typeset by the MathJax copied beside the
+pages with its TeX fonts (:func:`gradertests.offline_math.ship_mathjax`); the figures
+of the interactive explorers are in the pages, their sliders need a kernel (no widget
+renderer is loaded).
 """
 
 from __future__ import annotations
 
 import argparse
-import html
 import os
 import re
-import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +43,8 @@ from nbgrader.preprocessors import ClearHiddenTests
 from traitlets import Integer, Unicode
 
 from gradertests.course import REPO_ROOT, notebook_path, present_assignments
+from gradertests.feedback import TEMPLATES
+from gradertests.offline_math import ship_mathjax
 
 __all__ = [
     "ClearRubrics",
@@ -49,6 +52,7 @@ __all__ = [
     "ExecuteInFreshKernel",
     "Lecture",
     "ShowSolutions",
+    "SiteLinks",
     "build_lectures",
     "lecture_exporter",
     "lecture_notebook",
@@ -58,11 +62,11 @@ __all__ = [
 ]
 
 DEFAULT_TARGET = REPO_ROOT / "build" / "lectures"
-CDN_MATHJAX = (
-    "https://cdnjs.cloudflare.com/ajax/libs/mathjax/2.7.7/latest.js?config=TeX-AMS_CHTML-full,Safe"
-)
-# jupyter-server-mathjax ships MathJax 2.7 with this combined configuration.
-LOCAL_MATHJAX = "mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe"
+CONVENTIONS = REPO_ROOT / "docs" / "conventions.md"
+TEMPLATE_NAME = "graspkit_lecture"
+SITE_TITLE = "graspkit lectures"
+# A notebook links the copy of the conventions beside it; the site has it as a page.
+PAGES_OF_FILES = {"conventions.md": "conventions.html"}
 RUBRIC = re.compile(r"^---[ \t]*\n\*\*Rubric.*\Z", re.M | re.S)
 
 
@@ -149,6 +153,17 @@ class ExecuteInFreshKernel(Preprocessor):
         return nb, resources
 
 
+class SiteLinks(Preprocessor):
+    """Point the markdown links to files that are pages of the site at those pages."""
+
+    def preprocess_cell(self, cell, resources, index):
+        """Rewrite ``](conventions.md)`` to ``](conventions.html)``, and so on."""
+        if cell.cell_type == "markdown":
+            for name, page in PAGES_OF_FILES.items():
+                cell.source = cell.source.replace(f"]({name})", f"]({page})")
+        return cell, resources
+
+
 def lecture_preprocessors() -> list[Preprocessor]:
     """The lecture pipeline, in the order it runs (see the module docstring)."""
     return [
@@ -156,6 +171,7 @@ def lecture_preprocessors() -> list[Preprocessor]:
         DropEmptyTestCells(enabled=True),
         ShowSolutions(enabled=True),
         ClearRubrics(enabled=True),
+        SiteLinks(enabled=True),
         ExecuteInFreshKernel(enabled=True),
     ]
 
@@ -170,11 +186,9 @@ def lecture_notebook(source: Path) -> nbformat.NotebookNode:
     return notebook
 
 
-def lecture_exporter(mathjax_url: str = CDN_MATHJAX) -> HTMLExporter:
-    """The ``HTMLExporter`` of nbconvert (lab template), typesetting math from ``mathjax_url``."""
-    exporter = HTMLExporter(template_name="lab")
-    exporter.mathjax_url = mathjax_url
-    return exporter
+def lecture_exporter() -> HTMLExporter:
+    """The ``HTMLExporter`` of nbconvert with the site's template (the lab one, extended)."""
+    return HTMLExporter(template_name=TEMPLATE_NAME, extra_template_basedirs=[str(TEMPLATES)])
 
 
 def title_of(notebook: nbformat.NotebookNode) -> str:
@@ -200,45 +214,33 @@ class Lecture:
     seconds: float
 
 
-def _local_mathjax(target: Path) -> str | None:
-    """Copy the MathJax of ``jupyter-server-mathjax`` under ``target``; its URL, or None."""
-    try:
-        import jupyter_server_mathjax
-    except ImportError:
-        return None
-    static = Path(jupyter_server_mathjax.__file__).parent / "static"
-    if not (static / "MathJax.js").exists():
-        return None
-    shutil.copytree(static, target / "mathjax", dirs_exist_ok=True)
-    return LOCAL_MATHJAX
+def _markdown_page(title: str, markdown: str) -> nbformat.NotebookNode:
+    """A page of the site that is not a walkthrough: one markdown cell."""
+    cell = nbformat.v4.new_markdown_cell(markdown)
+    return nbformat.v4.new_notebook(cells=[cell], metadata={"title": title})
 
 
-def _index(lectures: list[Lecture]) -> str:
+def _index(lectures: list[Lecture]) -> nbformat.NotebookNode:
     items = "\n".join(
-        f'  <li><a href="{html.escape(lecture.page.name)}">{html.escape(lecture.title)}</a>'
-        f" <code>{html.escape(lecture.assignment)}</code></li>"
-        for lecture in lectures
+        f"{n}. [{lecture.title}]({lecture.page.name}) (`{lecture.assignment}`)"
+        for n, lecture in enumerate(lectures, 1)
     )
-    return f"""<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>graspkit lectures</title>
-<style>
-body {{ font-family: sans-serif; max-width: 46em; margin: 2em auto; line-height: 1.5; }}
-code {{ color: #555; }}
-</style>
-</head>
-<body>
-<h1>graspkit lectures</h1>
-<p>The solved walkthroughs of the course, run top to bottom: convex optimization first,
-then wrenches, grasp maps, friction cones and contact forces.</p>
-<ol>
-{items}
-</ol>
-</body>
-</html>
-"""
+    text = (
+        f"# {SITE_TITLE}\n\nThe solved walkthroughs of the course, run top to bottom: convex "
+        "optimization first, then wrenches, grasp maps, friction cones and contact forces.\n\n"
+        f"{items}\n\nThe notation of every page: [the course conventions](conventions.html)."
+    )
+    return _markdown_page(SITE_TITLE, text)
+
+
+def _site(pages: list[tuple[str, str]], current: int) -> dict:
+    """The contents bar and the previous/next links of page ``current`` of ``pages``."""
+    entries = [{"href": href, "title": title} for href, title in pages]
+    return {
+        "pages": [dict(entry, current=i == current) for i, entry in enumerate(entries)],
+        "previous": entries[current - 1] if current > 0 else None,
+        "next": entries[current + 1] if current + 1 < len(entries) else None,
+    }
 
 
 def build_lectures(
@@ -246,7 +248,7 @@ def build_lectures(
     assignments: list[str] | None = None,
     solutions: Path = REPO_ROOT / "solutions",
 ) -> list[Lecture]:
-    """Execute and export every walkthrough into ``target``; write its ``index.html``.
+    """Execute and export every walkthrough into ``target``, beside an index and the conventions.
 
     Parameters
     ----------
@@ -270,19 +272,29 @@ def build_lectures(
     target = Path(target)
     target.mkdir(parents=True, exist_ok=True)
     assignments = present_assignments() if assignments is None else list(assignments)
-    exporter = lecture_exporter(_local_mathjax(target) or CDN_MATHJAX)
     lectures = []
     for assignment in assignments:
         start = time.perf_counter()
         notebook = lecture_notebook(notebook_path(solutions, assignment))
-        body, _ = exporter.from_notebook_node(
-            notebook, resources={"metadata": {"name": assignment}}
-        )
         page = target / f"{assignment}.html"
-        page.write_text(body, encoding="utf-8")
-        seconds = time.perf_counter() - start
-        lectures.append(Lecture(assignment, notebook.metadata["title"], page, notebook, seconds))
-    (target / "index.html").write_text(_index(lectures), encoding="utf-8")
+        lectures.append(
+            Lecture(
+                assignment, notebook.metadata["title"], page, notebook, time.perf_counter() - start
+            )
+        )
+    conventions = _markdown_page("graspkit conventions", CONVENTIONS.read_text(encoding="utf-8"))
+    pages = [("index.html", "Contents", _index(lectures))]
+    pages += [(lecture.page.name, lecture.title, lecture.notebook) for lecture in lectures]
+    pages += [("conventions.html", "Conventions", conventions)]
+    mathjax, exporter = ship_mathjax(target), lecture_exporter()
+    for current, (name, _, notebook) in enumerate(pages):
+        site = _site([(href, title) for href, title, _ in pages], current)
+        resources = {
+            "metadata": {"name": Path(name).stem},
+            "graspkit": {"site": site, "mathjax": mathjax},
+        }
+        body, _ = exporter.from_notebook_node(notebook, resources=resources)
+        (target / name).write_text(body, encoding="utf-8")
     return lectures
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import re
 
 import nbformat
@@ -20,6 +21,7 @@ pytestmark = pytest.mark.xdist_group("lectures")
 
 EMBEDDED_PNG = re.compile(r"<img\b[^>]*\bsrc=\"data:image/png;base64,")
 SOLUTION_REGION = re.compile(r"### BEGIN SOLUTION\n(.*?)### END SOLUTION", re.S)
+CONTENTS_BAR = re.compile(r'<nav\b[^>]*class="site-contents"[^>]*>.*?</nav>', re.S)
 FORBIDDEN = ("HIDDEN TESTS", "gradertests", "Rubric", "BEGIN SOLUTION", "END SOLUTION")
 
 
@@ -41,8 +43,9 @@ def _source(assignment):
 
 def test_index_links_every_walkthrough_under_its_heading(site):
     target, lectures = site
-    index = (target / "index.html").read_text()
-    assert "<title>graspkit lectures</title>" in index
+    page = (target / "index.html").read_text()
+    assert "<title>graspkit lectures</title>" in page
+    index = CONTENTS_BAR.split(page, 1)[1]
     assert list(lectures) == present_assignments()
     for assignment, lecture in lectures.items():
         assert lecture.page == target / f"{assignment}.html" and lecture.page.exists()
@@ -92,14 +95,53 @@ def test_pages_show_solutions_and_hold_no_hidden_test_or_rubric(assignment, site
     assert all(c.source.strip() for c in manual), "a model answer was cut away"
 
 
-def test_math_is_typeset_by_a_mathjax_that_is_there(site):
+def _links(html_text, attribute):
+    """The targets of the links that carry ``attribute`` (attributes in any order)."""
+    anchors = re.findall(r"<a\b[^>]*>", html_text)
+    return [re.search(r'href="([^"]+)"', a).group(1) for a in anchors if attribute in a]
+
+
+def _pages(target):
+    return ["index.html", *(f"{a}.html" for a in present_assignments()), "conventions.html"]
+
+
+def test_math_is_typeset_by_the_mathjax_and_fonts_beside_the_pages(site):
+    target, _ = site
+    assert (target / "mathjax" / "output" / "chtml" / "fonts" / "woff-v2").is_dir()
+    assert (target / "mathjax" / "output/chtml/fonts/woff-v2/MathJax_AMS-Regular.woff").exists()
+    for name in _pages(target):
+        page = (target / name).read_text()
+        scripts = re.findall(r'<script[^>]*\bsrc="([^"]+)"', page)
+        assert scripts == ["mathjax/config.js", "mathjax/tex-chtml-full.js"], (name, scripts)
+        assert all((target / script).exists() for script in scripts)
+        assert not re.search(r"""(?:src=|<link\b[^>]*href=|url\()\s*["']?(?:https?:)?//""", page)
+
+
+def test_every_page_has_the_contents_bar_and_its_neighbours(site):
+    target, _ = site
+    pages = _pages(target)
+    for i, name in enumerate(pages):
+        page = (target / name).read_text()
+        bars = CONTENTS_BAR.findall(page)
+        assert len(bars) == 1, f"{name} has {len(bars)} contents bars"
+        assert re.findall(r'href="([^"]+)"', bars[0]) == pages
+        assert _links(bars[0], 'aria-current="page"') == [name]
+        previous, following = _links(page, 'rel="prev"'), _links(page, 'rel="next"')
+        assert previous == pages[i - 1 : i] if i else previous == []
+        assert following == pages[i + 1 : i + 2]
+
+
+def test_the_conventions_are_a_page_that_every_walkthrough_links(site):
     target, lectures = site
-    for lecture in lectures.values():
-        page = lecture.page.read_text()
-        url = re.search(r'<script src="([^"]*MathJax[^"?]*|[^"]*mathjax[^"?]*)[^"]*">', page)
-        assert url, f"{lecture.assignment} loads no MathJax"
-        if not url.group(1).startswith("https://"):
-            assert (target / url.group(1)).exists(), f"{url.group(1)} is not shipped"
+    page = (target / "conventions.html").read_text()
+    source = (REPO_ROOT / "docs" / "conventions.md").read_text()
+    for heading in re.findall(r"^#+ (.*)$", source, re.M):
+        assert html.escape(heading, quote=False) in page, f"{heading!r} is missing"
+    assert "<table>" in page, "the contact-model table should render as a table"
+    for assignment, lecture in lectures.items():
+        text = lecture.page.read_text()
+        assert 'href="conventions.html"' in text, f"{assignment} does not link the page"
+        assert 'href="conventions.md"' not in text
 
 
 def _cell(cell_type, source, **nbgrader):
