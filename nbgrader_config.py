@@ -46,9 +46,16 @@ c.GenerateFeedback.preprocessors = [
     "gradertests.feedback.InlineMathJax",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]
+# nbgrader renders feedback with the nbconvert template named "feedback" (the formgrader's
+# Generate Feedback button insists on that name) and the formgrader's grading view with
+# "formgrade". The kit's "feedback" template comes first, nbgrader's folder keeps the rest.
 _grader = importlib.util.find_spec("gradertests")
 if _grader is not None:
-    c.HTMLExporter.template_name = "graspkit_feedback"
+    import nbgrader
+
     c.HTMLExporter.extra_template_basedirs = [
-        os.path.join(os.path.dirname(_grader.origin), "templates")
+        os.path.join(os.path.dirname(_grader.origin), "templates"),
+        os.path.join(
+            os.path.dirname(nbgrader.__file__), "server_extensions", "formgrader", "templates"
+        ),
     ]

@@ -1,10 +1,11 @@
 """Feedback pages a student understands, on both routes (``make grade`` and plain nbgrader).
 
 ``nbgrader generate_feedback`` runs the preprocessors of ``GenerateFeedback`` and then
-nbconvert's ``HTMLExporter`` with the template ``HTMLExporter.template_name``; the kit's
-``nbgrader_config.py`` names the steps below and the template ``graspkit_feedback``
-(``templates/graspkit_feedback/``), and ``make grade`` builds its pages with the same
-converter and the same configuration:
+nbconvert's ``HTMLExporter`` with the template named ``feedback``; the kit's
+``nbgrader_config.py`` names the steps below and puts the kit's ``templates/`` folder,
+whose ``feedback/`` template stands in for nbgrader's, first among the template folders.
+``make grade`` builds its pages with the same converter and the same configuration, and
+the formgrader's Generate Feedback button too:
 
 1. :class:`GetGradesForFeedback`: nbgrader's ``GetGrades``, also noting which written
    answers still await a hand grade (nbgrader's page shows them as ``0 / points``);
@@ -28,7 +29,6 @@ from nbgrader.preprocessors import GetGrades, NbGraderPreprocessor
 from gradertests.offline_math import inline_mathjax
 
 __all__ = [
-    "TEMPLATE_NAME",
     "TEMPLATES",
     "GetGradesForFeedback",
     "InlineMathJax",
@@ -38,9 +38,8 @@ __all__ = [
     "reason_of",
 ]
 
-#: The folder of the kit's nbconvert templates and the feedback template's name in it.
+#: The folder of the kit's nbconvert templates.
 TEMPLATES = Path(__file__).parent / "templates"
-TEMPLATE_NAME = "graspkit_feedback"
 HEADING = re.compile(r"^#+\s+(.*\S)", re.M)
 POINTS_NOTE = re.compile(r"\s*\([^)]*\bpoints?\b[^)]*\)\s*$")
 

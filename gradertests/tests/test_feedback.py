@@ -182,6 +182,32 @@ def test_a_hand_grade_replaces_awaiting(routes):
     assert "await hand grading" not in page and "Awaiting" not in page
 
 
+def test_the_formgrader_button_makes_the_same_page_and_keeps_its_grading_view(routes):
+    from nbconvert import HTMLExporter
+    from nbgrader.apps import NbGraderAPI
+    from nbgrader.coursedir import CourseDirectory
+    from traitlets.config.loader import PyFileConfigLoader
+
+    course = routes["nbgrader"]
+    config = PyFileConfigLoader("nbgrader_config.py", path=str(course.root)).load_config()
+    page = course.path("feedback", ASSIGNMENT, "casey_partial")
+    page.unlink()
+    api = NbGraderAPI(
+        coursedir=CourseDirectory(config=config, root=str(course.root)), config=config
+    )
+    here = os.getcwd()
+    os.chdir(course.root)
+    try:  # what Formgrader > Manage Submissions > Generate Feedback calls
+        result = api.generate_feedback(ASSIGNMENT, "casey_partial", force=True)
+    finally:
+        os.chdir(here)
+    assert result["success"], result.get("error")
+    rows = _rows(page.read_text(encoding="utf-8"))
+    assert [r["state"] for r in rows.values()] == ["passed", "failed", "failed", "pending"]
+    grading_view = HTMLExporter(config=config, template_name="formgrade").template.filename
+    assert "nbgrader" in grading_view and "formgrade" in grading_view
+
+
 def _offline_browser():
     if not os.path.exists("/usr/bin/chromium"):
         pytest.skip("no /usr/bin/chromium")
