@@ -415,3 +415,17 @@ def test_lecture_site_navigation_resolves_offline(offline_page, lecture_site):
     page.locator('a[rel="next"]').click()
     page.wait_for_url(f"**/{ASSIGNMENT}.html")
     assert page.refused == [] and page.failed == []
+
+
+@pytest.mark.parametrize("folder", ["notebooks", "solutions"])
+def test_conventions_link_opens_the_page_in_jupyterlab(page, lab, folder):
+    with screenshot_on_failure(page, lab, f"conventions-{folder}"):
+        page.goto(lab.url(f"{folder}/{ASSIGNMENT}/{ASSIGNMENT}.ipynb"))
+        # JupyterLab resolves the href of a relative link; the text stays the file's name.
+        link = page.locator(f"{PANEL} .jp-RenderedMarkdown a", has_text="conventions.md")
+        link.first.wait_for(timeout=60 * SECONDS)
+        link.first.click()
+        tab = page.locator(".lm-TabBar-tab", has_text="conventions.md")
+        tab.first.wait_for()
+        page.get_by_text("graspkit conventions").filter(visible=True).first.wait_for()
+        assert page.get_by_text("Could not find path").count() == 0
