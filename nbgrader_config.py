@@ -1,5 +1,6 @@
 """nbgrader configuration of the graspkit course (read by every nbgrader command run here)."""
 
+import importlib.util
 import os
 
 c = get_config()  # noqa: F821 -- injected by nbgrader's config loader
@@ -79,15 +80,34 @@ c.GenerateAssignment.preprocessors = [
 # source (test cells with their hidden tests, answer cells empty) and grades it.
 c.OverwriteCells.add_missing_cells = True
 
-# Feedback shows each test cell's output (the one-sentence reason of a failed check) but
-# not the hidden tests' source, which nbgrader 0.9.6 otherwise copies into the page.
-# (The kit's variant clears them in test cells only: markers a student types into an
-# answer cell would otherwise stop the feedback of the whole class.)
+# Feedback pages (gradertests/feedback.py says what each step does): a table of the graded
+# questions on top (points, and "passed", the check's one-sentence reason or "awaiting hand
+# grading"), the test cells' output but not the hidden tests' source (which nbgrader 0.9.6
+# otherwise copies into the page; cleared in test cells only, so markers a student types
+# into an answer cell cannot stop the class's feedback), and MathJax inline so the page
+# typesets math offline.
+# The steps and the template come with `gradertests`, which only staff have: a student's
+# Lab reads this file too and never generates feedback.
 c.GenerateFeedback.preprocessors = [
-    "nbgrader.preprocessors.GetGrades",
+    "gradertests.feedback.GetGradesForFeedback",
     "gradertests.preprocessors.ClearHiddenTestsOfTestCells",
+    "gradertests.feedback.QuestionTable",
+    "gradertests.feedback.InlineMathJax",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]
+# nbgrader renders feedback with the nbconvert template named "feedback" (the formgrader's
+# Generate Feedback button insists on that name) and the formgrader's grading view with
+# "formgrade". The kit's "feedback" template comes first, nbgrader's folder keeps the rest.
+_grader = importlib.util.find_spec("gradertests")
+if _grader is not None:
+    import nbgrader
+
+    c.HTMLExporter.extra_template_basedirs = [
+        os.path.join(os.path.dirname(_grader.origin), "templates"),
+        os.path.join(
+            os.path.dirname(nbgrader.__file__), "server_extensions", "formgrader", "templates"
+        ),
+    ]
 
 # nbgrader's autograde steps, with one of the kit's before SaveAutoGrades: a value that
 # the student's code displays in a test cell is never read as the cell's score (nbgrader
