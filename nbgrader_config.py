@@ -48,6 +48,7 @@ DUE = {
     "03_grasp_map": "2027-03-05 23:59:00 UTC",
     "04_friction_cones": "2027-03-19 23:59:00 UTC",
     "05_contact_forces": "2027-04-02 23:59:00 UTC",
+    "06_grasp_quality": "2027-04-16 23:59:00 UTC",
 }
 
 # cvxpy problems and the first import of cvxpy take longer than nbgrader's 30 s default
