@@ -1,17 +1,20 @@
-"""Hidden checks of assignment 02_wrenches: wrench_from_contact_force, transform_wrench.
+"""Hidden checks of 02_wrenches: wrench_from_contact_force, gravity_wrench, transform_wrench.
 
 A hidden test cell calls one ``check_*`` function with the student's function and a
-seed. Each case is one call on seeded random contact frames, poses and wrenches, and
-the judge looks at the one wrench that came back: its shape, its force part (the
-contact force rotated into the new frame, with its length kept), and its torque part
-(the moment of a single force about the origin is perpendicular to it; a wrench moved
-to frame A and moved back to B with ``Ad_{g_ab}^T`` is the wrench it started as; a
-wrench moved with a composed pose ``g_ab = g_ax g_xb`` in one step equals the wrench
-moved in two steps), and finally agreement with the definitions: the contact wrench
-``(f, 0)`` moved from the contact frame to the object frame, and
-``Ad_{g_ab^{-1}}^T F_b``. The two-step and back-transformations use the library's
-``adjoint`` and the reference of :mod:`gradertests.reference.wrenches`, never the
-student's code.
+seed. Each case is one call on seeded random contact frames, masses, poses and wrenches,
+and the judge looks at the one wrench that came back: its shape, its force part (the
+contact force rotated into the new frame, with its length kept; the weight
+``(0, 0, -m g)``, the object frame's z axis pointing up), and its torque part (the moment
+of a single force about the origin is perpendicular to it; the weight's moment
+``p_com x f`` about the origin vanishes exactly when the centre of mass lies on the
+vertical through the origin; a wrench moved to frame A and moved back to B with
+``Ad_{g_ab}^T`` is the wrench it started as; a wrench moved with a composed pose
+``g_ab = g_ax g_xb`` in one step equals the wrench moved in two steps), and finally
+agreement with the definitions: the contact wrench ``(f, 0)`` moved from the contact frame
+to the object frame, ``(f, p_com x f)``, and ``Ad_{g_ab^{-1}}^T F_b``. ``gravity_wrench`` is
+called with ``g`` passed and with ``g`` left at its default. The two-step and
+back-transformations use the library's ``adjoint`` and the reference of
+:mod:`gradertests.reference.wrenches`, never the student's code.
 
 The harness gives the judge one outcome per case, so properties that relate two calls
 (composition, going there and back, linearity in ``f``) compare the one returned wrench
@@ -23,7 +26,11 @@ from __future__ import annotations
 import numpy as np
 
 from gradertests.harness import Case, Check, Outcome, run
-from gradertests.reference.wrenches import transform_wrench, wrench_from_contact_force
+from gradertests.reference.wrenches import (
+    gravity_wrench,
+    transform_wrench,
+    wrench_from_contact_force,
+)
 from graspkit.contacts import random_box_contact_frame, random_contact_frame
 from graspkit.problems import as_rng
 from graspkit.shapes import Box
@@ -36,7 +43,12 @@ from graspkit.spatial import (
     transform_from,
 )
 
-__all__ = ["check_wrench_from_contact_force", "check_transform_wrench", "CHECKS"]
+__all__ = [
+    "check_wrench_from_contact_force",
+    "check_gravity_wrench",
+    "check_transform_wrench",
+    "CHECKS",
+]
 
 #: Relative tolerance of every comparison (the answers are a few products of floats).
 RTOL = 1e-8
@@ -138,6 +150,92 @@ def check_wrench_from_contact_force(wrench_from_contact_force, seed: int) -> Non
     run(WRENCH_FROM_CONTACT_FORCE, wrench_from_contact_force, seed)
 
 
+# --- gravity_wrench ----------------------------------------------------------------
+
+
+def _gravity_case(kind: str, mass: float, p_com, g: float | None = None) -> Case:
+    p_com = np.asarray(p_com, dtype=float)
+    kwargs = {} if g is None else {"g": g}
+    expected = gravity_wrench(mass, p_com, **kwargs)
+    data = dict(mass=mass, p_com=p_com, F=expected)
+    return Case(kind, args=(mass, p_com), kwargs=kwargs, data=data)
+
+
+def gravity_cases(seed: int) -> list[Case]:
+    """Random masses and centres of mass, g given and left at 9.81, special centres."""
+    rng = as_rng(seed)
+
+    def mass() -> float:
+        return float(rng.uniform(0.2, 5.0))
+
+    cases = [
+        _gravity_case(
+            "a random mass and centre of mass, g at its default",
+            mass(),
+            rng.uniform(-0.5, 0.5, 3),
+        ),
+        _gravity_case(
+            "a random mass and centre of mass on the Moon (g = 1.62)",
+            mass(),
+            rng.uniform(-0.5, 0.5, 3),
+            g=1.62,
+        ),
+        _gravity_case(
+            "a centre of mass off to the side in the horizontal plane",
+            mass(),
+            [*rng.uniform(-0.5, 0.5, 2), 0.0],
+            g=float(rng.uniform(9.7, 9.9)),
+        ),
+        _gravity_case(
+            "a centre of mass on the vertical through the origin (no torque)",
+            mass(),
+            [0.0, 0.0, float(rng.uniform(-0.5, 0.5))],
+        ),
+        _gravity_case("a centre of mass at the object origin", mass(), np.zeros(3)),
+    ]
+    return cases
+
+
+def _gravity_problem(F: np.ndarray, expected: np.ndarray, p_com: np.ndarray, scale: float):
+    """The phrase naming what is wrong with the wrench ``F`` (``expected`` is right)."""
+    force, torque = expected[FORCE], expected[TORQUE]
+    if _close(F, expected, scale):
+        return None
+    if _close(F, np.concatenate([torque, force]), scale):
+        return "puts the torque before the force (a wrench is (f, tau), force first)"
+    if _close(F[FORCE], -force, scale):
+        return "the force points up: gravity pulls the object along -z, f = (0, 0, -m g)"
+    if not _close(F[FORCE], force, scale):
+        return "the force part is not the weight (0, 0, -m g) of the object"
+    if _close(F[TORQUE], np.zeros(3), scale) and not _close(torque, np.zeros(3), scale):
+        return (
+            "the torque part is zero, as it is about the centre of mass; about the object "
+            "origin the weight has the moment p_com x f"
+        )
+    if _close(F[TORQUE], -torque, scale):
+        return "the torque part has the wrong sign (the moment is p_com x f, not f x p_com)"
+    if abs(float(F[TORQUE] @ p_com)) > RTOL * scale**2:
+        return "the torque part is not perpendicular to the lever arm p_com"
+    return "the torque part is not the moment p_com x f of the weight about the object origin"
+
+
+def judge_gravity(case: Case, outcome: Outcome) -> str | None:
+    """Judge one gravity_wrench outcome."""
+    F, problem = _as_wrench(outcome)
+    if problem:
+        return problem
+    expected, p_com = case.data["F"], case.data["p_com"]
+    return _gravity_problem(F, expected, p_com, _scale(expected) * _scale(p_com))
+
+
+GRAVITY_WRENCH = Check("gravity_wrench", gravity_cases, judge_gravity)
+
+
+def check_gravity_wrench(gravity_wrench, seed: int) -> None:
+    """Hidden check of ``gravity_wrench(mass, p_com, g=9.81)``."""
+    run(GRAVITY_WRENCH, gravity_wrench, seed)
+
+
 # --- transform_wrench --------------------------------------------------------------
 
 
@@ -225,4 +323,6 @@ def check_transform_wrench(transform_wrench, seed: int) -> None:
     run(TRANSFORM_WRENCH, transform_wrench, seed)
 
 
-CHECKS = {check.function: check for check in (WRENCH_FROM_CONTACT_FORCE, TRANSFORM_WRENCH)}
+CHECKS = {
+    check.function: check for check in (WRENCH_FROM_CONTACT_FORCE, GRAVITY_WRENCH, TRANSFORM_WRENCH)
+}
