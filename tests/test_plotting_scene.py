@@ -61,6 +61,26 @@ def test_draw_force_and_torque(ax):
     assert ax.get_xlim3d()[1] >= 1.0  # and the torque's
 
 
+def test_force_arrow_starts_at_the_point_and_points_along_the_force(ax):
+    point, force, scale = np.array([0.0, -1.0, 0.0]), np.array([0.0, 2.0, 1.0]), 0.5
+    shaft, *barbs = np.asarray(draw_force(ax, point, force, scale=scale)._segments3d)
+    tip = point + scale * force
+    assert {tuple(end) for end in shaft} == {tuple(point), tuple(tip)}
+    for barb in barbs:  # the head sits at the tip and its barbs point back along the force
+        assert barb[0] == pytest.approx(tip)
+        assert (barb[1] - barb[0]) @ force < 0
+
+
+def test_plot_grasp_scene_draws_forces_from_their_points():
+    fig, ax = plot_grasp_scene(Box.cube(1.0), forces=[([0, -1, 0], [0, 1, 0])], force_scale=0.5)
+    try:
+        (arrow,) = arrows(ax)
+        shaft = np.asarray(arrow._segments3d)[0]
+        assert {tuple(end) for end in shaft} == {(0.0, -1.0, 0.0), (0.0, -0.5, 0.0)}
+    finally:
+        plt.close(fig)
+
+
 def test_plot_grasp_scene_draws_everything_it_is_given():
     box = Box.cube(1.0)
     frames = [contact_frame(box.face_centre(f), box.inward_normal(f)) + (f,) for f in ("+x", "-x")]

@@ -7,7 +7,7 @@ contact from its point and inward surface normal, and seeded samplers of contact
 What does not live here: contact models and their bases ``B``, the wrench a contact
 force applies and grasp maps. Those are what the assignments ask you to write.
 
-Convention (see ``CONVENTIONS.md``): the contact frame has its origin at the contact point,
+Convention (see ``docs/conventions.md``): the contact frame has its origin at the contact point,
 its z axis along the surface normal pointing **into** the object, x and y tangent, and it
 is right-handed (``det R = +1``). Everything here is numeric (float64 numpy arrays).
 """

@@ -9,7 +9,7 @@ What does not live here: anything that moves a wrench from one frame to another,
 bases and grasp maps. Those are what the assignments ask you to write from ``adjoint``
 and ``inverse_transform``.
 
-Conventions (see ``CONVENTIONS.md``): ``hat(p) @ q == cross(p, q)``; ``g_ab = (R_ab, p_ab)``
+Conventions (see ``docs/conventions.md``): ``hat(p) @ q == cross(p, q)``; ``g_ab = (R_ab, p_ab)``
 is the pose of frame B seen from frame A; twists are ``(v, omega)`` and wrenches
 ``(f, tau)``, linear part first as in Murray, Li and Sastry, so that
 ``Ad_g = [[R, hat(p) R], [0, R]]``.

@@ -11,6 +11,11 @@ a reflected or skewed ``R`` is drawn as it is, so the figure shows the mistake.
 
 Colours: frame axes x, y, z are red, green, blue; forces are magenta single-headed
 arrows; torques are orange double-headed arrows (the axis by the right-hand rule).
+
+Arrows (the kit's one convention, ``docs/conventions.md``): a force arrow **starts at its
+point of application** and points along the force **applied to the object**, so a finger
+pressing on a face is an arrow from the contact point into the object; a torque arrow
+starts at the point it is drawn at.
 """
 
 from __future__ import annotations
@@ -159,6 +164,9 @@ def draw_force(
 ) -> Line3DCollection:
     """Draw ``force`` as an arrow from ``point`` to ``point + scale * force``.
 
+    ``force`` is the force applied to the object at ``point``: the arrow starts at the
+    point of application and its head shows the direction the object is pushed.
+
     Returns
     -------
     Line3DCollection
@@ -238,7 +246,8 @@ def plot_grasp_scene(
     frames : sequence of (R, p) or (R, p, label), optional
         Frames to draw, e.g. the contact frames ``(R_oc, p_oc)``.
     forces : sequence of (point, force), optional
-        Forces, each drawn from its point of application.
+        Forces applied to the object, each drawn as an arrow that starts at its point of
+        application and points along the force.
     torques : sequence of (point, torque), optional
         Torques, each drawn from its point.
     title : str, optional
