@@ -1,10 +1,15 @@
-"""Hidden checks of assignment 03_grasp_map: contact bases, contact maps, grasp maps, the cube.
+"""Hidden checks of 03_grasp_map: contact bases, contact maps, grasp maps, the cube.
 
 A hidden test cell calls one ``check_*`` function with the student's function and a
 seed. The cases are seeded random contact frames (``graspkit.contacts``) with the bases
-of the three contact models or a general basis; the cube is judged for a positive
-sympy symbol (exactly, by simplifying the difference from the reference) and for a few
-numbers.
+of the three contact models or a general basis; the cube is judged for positive sympy
+symbols (exactly, by simplifying differences) and for a few numbers.
+
+The cube's contact frames are the student's choice, so they are judged by their
+properties, never against one expected matrix: contact 1 at ``(0, -r, 0)`` and contact 2
+at ``(0, r, 0)``, in that order, each ``R`` orthonormal and right-handed with its z axis
+the inward normal of its face (``+y`` at contact 1, ``-y`` at contact 2). Any rotation of
+the tangent axes about the normal passes.
 
 Cell isolation (each graded function loses only its own points):
 
@@ -12,21 +17,24 @@ Cell isolation (each graded function loses only its own points):
   student's own ``contact_grasp_map`` results on the same contacts, side by side in the
   order of the contacts. The calls to ``contact_grasp_map`` are recorded (a spy) and
   matched to the contacts by their arguments ``(R, p, B)``.
-- ``cube_grasp_map`` passes when its result equals the reference cube map, **or** it is
-  what the student's own ``grasp_map`` returned on the cube's two contacts, **or** the
-  student's own ``contact_grasp_map`` results on the two contacts side by side. A call
-  counts only when its inputs are the cube's: two contacts, in order, with the rotations
-  ``R_c1``, ``R_c2`` (z axes inward) at ``(0, -r, 0)`` and ``(0, r, 0)``, each with the
-  soft-finger basis, which may be the reference basis or what the student's own
-  ``contact_basis("soft")`` returned (also recorded). So a wrong basis, contact map or
-  grasp map costs the cube nothing, while wrong frames, positions, order or contact
-  model in the cube do.
+- ``cube_grasp_map`` passes when its result is the soft-finger grasp map of valid cube
+  frames (read off its own force columns: finger ``i``'s first three columns hold
+  ``R_i`` in their force rows), **or** the reference map of the frames the student's own
+  ``cube_contact_frames(r)`` returned, **or** what the student's own ``grasp_map``
+  returned on the cube's two contacts, **or** the student's own ``contact_grasp_map``
+  results on them side by side. A contact counts as the cube's when its frame is valid
+  or is the student's own frame for that contact (same ``r``), in order, with the
+  soft-finger basis (the reference basis or what the student's own
+  ``contact_basis("soft")`` returned). So a wrong frame choice, basis, contact map or
+  grasp map costs the cube nothing, while frames, points, order or contact model that
+  are wrong in the cube itself do.
 """
 
 from __future__ import annotations
 
 import inspect
 import itertools
+from collections.abc import Callable
 from fractions import Fraction
 
 import numpy as np
@@ -38,7 +46,6 @@ from gradertests.reference.grasp_map import (
     contact_basis,
     contact_grasp_map,
     cube_contact_frames,
-    cube_grasp_map,
     grasp_map,
 )
 from graspkit.contacts import random_box_contact_frame, random_contact_frame
@@ -50,6 +57,7 @@ __all__ = [
     "check_contact_basis",
     "check_contact_grasp_map",
     "check_grasp_map",
+    "check_cube_contact_frames",
     "check_cube_grasp_map",
     "CHECKS",
 ]
@@ -68,6 +76,7 @@ def _parameters(*names: str) -> inspect.Signature:
 _CONTACT_MAP_SIGNATURE = _parameters("R", "p", "B")
 _GRASP_MAP_SIGNATURE = _parameters("contacts")
 _BASIS_SIGNATURE = _parameters("model")
+_CUBE_FRAMES_SIGNATURE = _parameters("r")
 
 
 def _scale(*arrays: np.ndarray) -> float:
@@ -269,8 +278,9 @@ def _helper_calls(outcome: Outcome) -> dict[str, list[tuple[Call, dict]]]:
         "contact_basis": ("basis", _BASIS_SIGNATURE),
         "grasp_map": ("grasp", _GRASP_MAP_SIGNATURE),
         "contact_grasp_map": ("contact", _CONTACT_MAP_SIGNATURE),
+        "cube_contact_frames": ("frames", _CUBE_FRAMES_SIGNATURE),
     }
-    calls: dict[str, list[tuple[Call, dict]]] = {"basis": [], "grasp": [], "contact": []}
+    calls: dict[str, list[tuple[Call, dict]]] = {kind: [] for kind, _ in signatures.values()}
     for call in outcome.calls:
         kind, signature = signatures.get(call.helper, (None, None))
         if kind and (arguments := bind(signature, call)) is not None:
@@ -334,7 +344,7 @@ def check_grasp_map(grasp_map, seed: int) -> None:
     run(GRASP_MAP, grasp_map, seed)
 
 
-# --- cube_grasp_map ----------------------------------------------------------------
+# --- the cube: exact comparisons ---------------------------------------------------
 
 
 def _sym(value: object) -> sympy.Matrix | None:
@@ -349,11 +359,16 @@ def _sym(value: object) -> sympy.Matrix | None:
 
 
 def _is_zero(entry: sympy.Expr) -> bool:
+    """Whether ``entry`` is zero: exactly, or up to float round-off in its coefficients."""
     if entry == 0:
         return True
     entry = sympy.expand(entry)
-    if not entry.free_symbols:
+    symbols = sorted(entry.free_symbols, key=str)
+    if not symbols:
         return abs(complex(entry.evalf())) <= RTOL * 10
+    if entry.is_polynomial(*symbols):  # e.g. 0.7071067811865476 r - sqrt(2) r / 2
+        coefficients = sympy.Poly(entry, *symbols).coeffs()
+        return all(abs(complex(c.evalf())) <= RTOL * 10 for c in coefficients)
     return sympy.simplify(entry) == 0
 
 
@@ -374,62 +389,226 @@ def _as_column3(value: object) -> sympy.Matrix | None:
     return matrix.reshape(3, 1)
 
 
-def _cube_contacts_problem(contacts: object, r: object, soft_bases: list) -> str | None:
-    """Whether ``contacts`` are the cube's two soft-finger contacts, in order."""
+def _two(value: object) -> list | None:
+    """``value`` as a list of exactly two items, or None."""
+    if value is None or isinstance(value, str | bytes):
+        return None
     try:
-        items = list(contacts)
+        items = list(value)
     except TypeError:
-        return "hands its helpers something other than a sequence of contacts"
-    if len(items) != 2:
-        return "does not use exactly the cube's two contacts"
-    for (R, p), item in zip(cube_contact_frames(r), items, strict=True):
-        try:
-            R_i, p_i, B_i = item
-        except (TypeError, ValueError):
-            return "hands its helpers contacts that are not triples (R, p, B)"
-        problem = _cube_contact_problem((R, p), (R_i, p_i, B_i), soft_bases)
-        if problem:
-            return problem
+        return None
+    return items if len(items) == 2 else None
+
+
+# --- cube_contact_frames ------------------------------------------------------------
+
+#: The cube's contact points, as the exercise names them.
+_CUBE_POINTS = ("(0, -r, 0)", "(0, r, 0)")
+
+
+def _rotation_problem(R: object, normal: np.ndarray) -> str | None:
+    """Why ``R`` is not a right-handed orthonormal frame with z along ``normal``, or None."""
+    R = _floats(R)
+    if R is None or R.shape != (3, 3):
+        return "is not a 3 x 3 matrix of numbers"
+    if not np.allclose(R.T @ R, np.eye(3), rtol=0, atol=RTOL):
+        return "has axes that are not orthonormal (R^T R is not I)"
+    if np.linalg.det(R) < 0:
+        return "is left-handed (det R = -1)"
+    if np.allclose(R[:, 2], -normal, rtol=0, atol=RTOL):
+        return "has its z axis pointing out of the cube instead of into it"
+    if not np.allclose(R[:, 2], normal, rtol=0, atol=RTOL):
+        return "has a z axis that is not the normal of its face"
     return None
 
 
-def _cube_contact_problem(frame, contact, soft_bases: list) -> str | None:
-    R, p = frame
-    R_i, p_i, B_i = contact
-    if not _same(R_i, R):
-        return "the contact frames it uses are not the cube's frames with inward z axes, in order"
-    column = _as_column3(p_i)
-    if column is None or not _same(column, p):
-        return "the contact points it uses are not the centres of the faces y = -r and y = r"
-    if not any(_same(B_i, soft) for soft in soft_bases):
-        return "the contacts it uses are not soft-finger contacts"
+def _frame_problem(frame: object, i: int, r: object) -> str | None:
+    """Why ``frame`` is not a valid contact frame ``(R, p)`` for contact ``i`` of the cube."""
+    R_ref, p_ref = cube_contact_frames(r)[i]
+    pair = _two(frame)
+    if pair is None:
+        return "is not a pair (R, p)"
+    problem = _rotation_problem(pair[0], np.array(R_ref[:, 2], dtype=float).ravel())
+    if problem:
+        return problem
+    column = _as_column3(pair[1])
+    if column is None or not _same(column, p_ref):
+        return f"does not have its origin at the contact point {_CUBE_POINTS[i]}"
     return None
 
 
-def cube_cases(seed: int) -> list[Case]:
+def _frames_problem(frames: object, r: object, subject: str = "the frame of contact") -> str | None:
+    """Why ``frames`` are not two valid contact frames of the cube, in order; or None."""
+    items = _two(frames)
+    if items is None:
+        return "should return a list of two pairs (R, p), one per contact"
+    problems = [_frame_problem(frame, i, r) for i, frame in enumerate(items)]
+    if not any(problems):
+        return None
+    if not any(_frame_problem(frame, 1 - i, r) for i, frame in enumerate(items)):
+        return "has the two contacts in the wrong order (contact 1 is on the face y = -r)"
+    i = next(k for k, problem in enumerate(problems) if problem)
+    return f"{subject} {i + 1} {problems[i]}"
+
+
+def _cube_r_cases(seed: int, data: Callable[[object], dict]) -> list[Case]:
     """Two positive symbols (named r and a) and three numbers, one of them r = 1."""
     rng = as_rng(seed)
     numbers = [1, float(rng.choice([0.5, 0.75])), float(rng.choice([2.5, 3.0]))]
+    symbols = [(name, sympy.Symbol(name, positive=True)) for name in ("r", "a")]
     cases = [
-        Case(
-            f"a positive sympy symbol {name} as the half side",
-            args=(symbol,),
-            data=dict(r=symbol, G=cube_grasp_map(symbol)),
-        )
-        for name, symbol in (
-            ("r", sympy.Symbol("r", positive=True)),
-            ("a", sympy.Symbol("a", positive=True)),
-        )
+        Case(f"a positive sympy symbol {name} as the half side", args=(s,), data=data(s))
+        for name, s in symbols
     ]
-    cases += [
+    return cases + [
         Case(
             f"the cube of half side r = {Fraction(number).limit_denominator()}",
             args=(number,),
-            data=dict(r=number, G=np.array(cube_grasp_map(number), dtype=float)),
+            data=data(number),
         )
         for number in numbers
     ]
-    return cases
+
+
+def cube_frames_cases(seed: int) -> list[Case]:
+    """The half side as two positive symbols and three numbers."""
+    return _cube_r_cases(seed, lambda r: dict(r=r))
+
+
+def judge_cube_frames(case: Case, outcome: Outcome) -> str | None:
+    """Judge one cube_contact_frames outcome by the frames' properties (any valid choice)."""
+    if outcome.raised:
+        return f"raised {outcome.describe_error()}"
+    return _frames_problem(outcome.value, case.data["r"])
+
+
+CUBE_CONTACT_FRAMES = Check("cube_contact_frames", cube_frames_cases, judge_cube_frames)
+
+
+def check_cube_contact_frames(cube_contact_frames, seed: int) -> None:
+    """Hidden check of ``cube_contact_frames(r)``: any right-handed frames with inward z pass."""
+    run(CUBE_CONTACT_FRAMES, cube_contact_frames, seed)
+
+
+# --- cube_grasp_map -----------------------------------------------------------------
+
+
+def _soft_cube_map(frames: list) -> sympy.Matrix | None:
+    """The reference soft-finger grasp map of two frames ``(R, p)``, or None if it fails."""
+    soft = contact_basis("soft")
+    try:
+        contacts = [(_sym(R), _as_column3(p), soft) for R, p in frames]
+        return grasp_map(contacts) if all(c[0] is not None for c in contacts) else None
+    except (TypeError, ValueError):
+        return None
+
+
+def _read_off_frames(G: sympy.Matrix, r: object) -> list:
+    """The frames G implies: each finger's force columns as R, at the cube's contact points."""
+    return [(G[:3, 4 * i : 4 * i + 3], cube_contact_frames(r)[i][1]) for i in range(2)]
+
+
+def _is_cube_map(G: sympy.Matrix, r: object) -> bool:
+    """Whether ``G`` is the soft-finger map of valid cube frames (read off its force columns)."""
+    frames = _read_off_frames(G, r)
+    return _frames_problem(frames, r) is None and _same(G, _soft_cube_map(frames))
+
+
+def _own_frames(calls: list[tuple[Call, dict]], r: object) -> list[list]:
+    """The frames the student's own ``cube_contact_frames(r)`` returned (same ``r``)."""
+    found = []
+    for call, arguments in calls:
+        if call.outcome.raised or not _same_value(arguments["r"], r):
+            continue
+        frames = _two(call.outcome.value)
+        if frames is not None and all(_two(frame) is not None for frame in frames):
+            found.append(frames)
+    return found
+
+
+def _same_value(a: object, b: object) -> bool:
+    try:
+        return bool(sympy.simplify(sympy.sympify(a) - sympy.sympify(b)) == 0)
+    except (TypeError, ValueError, sympy.SympifyError):
+        return False
+
+
+class _CubeUse:
+    """What the student's cube_grasp_map may build on: its own frames, basis and helpers."""
+
+    def __init__(self, outcome: Outcome, r: object) -> None:
+        self.r = r
+        self.calls = _helper_calls(outcome)
+        self.frames = _own_frames(self.calls["frames"], r)
+        self.soft_bases = [contact_basis("soft")] + [
+            call.outcome.value
+            for call, arguments in self.calls["basis"]
+            if arguments["model"] == "soft" and not call.outcome.raised
+        ]
+
+    def frame_ok(self, frame: tuple, i: int) -> bool:
+        """A valid frame for contact ``i``, or the student's own frame ``i``."""
+        if _frame_problem(frame, i, self.r) is None:
+            return True
+        return any(
+            _same(frame[0], own[i][0]) and _same(_as_column3(frame[1]), _as_column3(own[i][1]))
+            for own in self.frames
+        )
+
+    def contact_ok(self, contact: object, i: int) -> bool:
+        """``contact`` = (R, p, B) is contact ``i`` of the cube, with a soft-finger basis."""
+        try:
+            R, p, B = contact
+        except (TypeError, ValueError):
+            return False
+        return self.frame_ok((R, p), i) and any(_same(B, soft) for soft in self.soft_bases)
+
+    def candidates(self, G: sympy.Matrix):
+        """Every map the student's cube_grasp_map may rightly return, lazily."""
+        yield G if _is_cube_map(G, self.r) else None
+        for frames in self.frames:
+            yield _soft_cube_map(frames)
+        for call, arguments in self.calls["grasp"]:
+            contacts = _two(arguments["contacts"])
+            if contacts and not call.outcome.raised:
+                if all(self.contact_ok(c, i) for i, c in enumerate(contacts)):
+                    yield call.outcome.value
+        yield self._own_blocks()
+
+    def _own_blocks(self) -> sympy.Matrix | None:
+        blocks = []
+        for i in range(2):
+            for call, a in self.calls["contact"]:
+                if not call.outcome.raised and self.contact_ok((a["R"], a["p"], a["B"]), i):
+                    blocks.append(_sym(call.outcome.value))
+                    break
+        if len(blocks) != 2 or any(block is None for block in blocks):
+            return None
+        return sympy.Matrix.hstack(*blocks)
+
+
+def _cube_map_problem(G: sympy.Matrix, r: object) -> str:
+    """The first property of the cube's map that ``G`` gets wrong, as a phrase."""
+    if _is_cube_map(sympy.Matrix.hstack(G[:, 4:], G[:, :4]), r):
+        return "has the two fingers' columns in the wrong order (finger 1, on y = -r, first)"
+    problem = _frames_problem(_read_off_frames(G, r), r, "the frame read off finger")
+    if problem:
+        return problem
+    for i, (R, p) in enumerate(_read_off_frames(G, r)):
+        R = _sym(R)
+        if not _same(G[3:, 4 * i : 4 * i + 3], hat(p) * R):
+            return (
+                f"the torque rows of finger {i + 1} are not the moments about the origin of "
+                f"forces at its contact point {_CUBE_POINTS[i]}"
+            )
+        if not _same(G[:, 4 * i + 3], sympy.Matrix.vstack(sympy.zeros(3, 1), R[:, 2])):
+            return f"column {4 * i + 4} is not a soft finger's unit torsion about its normal"
+    return "is not the grasp map of the cube held by two soft fingers"
+
+
+def cube_cases(seed: int) -> list[Case]:
+    """The half side as two positive symbols and three numbers."""
+    return _cube_r_cases(seed, lambda r: dict(r=r))
 
 
 def judge_cube(case: Case, outcome: Outcome) -> str | None:
@@ -441,46 +620,17 @@ def judge_cube(case: Case, outcome: Outcome) -> str | None:
         return f"should return a sympy Matrix of shape (6, 8), got {type(outcome.value).__name__}"
     if G.shape != (6, 8):
         return f"should return a matrix of shape (6, 8), got shape {G.shape}"
-    if _same(G, case.data["G"]):
+    use = _CubeUse(outcome, case.data["r"])
+    if any(c is not None and _same(G, c) for c in use.candidates(G)):
         return None
-    r = case.data["r"]
-    calls = _helper_calls(outcome)
-    soft_bases = [contact_basis("soft")] + [
-        call.outcome.value
-        for call, arguments in calls["basis"]
-        if arguments["model"] == "soft" and not call.outcome.raised
-    ]
-    problems = []
-    for call, arguments in calls["grasp"]:
-        problem = _cube_contacts_problem(arguments["contacts"], r, soft_bases)
-        if problem is None and not call.outcome.raised and _same(G, call.outcome.value):
-            return None
-        problems.append(problem)
-    own = []
-    for i, frame in enumerate(cube_contact_frames(r)):
-        tried = [
-            (call, _cube_contact_problem(frame, (a["R"], a["p"], a["B"]), soft_bases))
-            for call, a in calls["contact"]
-        ]
-        good = [call for call, problem in tried if problem is None and not call.outcome.raised]
-        if good:
-            own.append(_sym(good[0].outcome.value))
-        elif tried:
-            problems.append(tried[min(i, len(tried) - 1)][1])
-    if len(own) == 2 and all(block is not None for block in own):
-        if _same(G, sympy.Matrix.hstack(*own)):
-            return None
-    for problem in problems:
-        if problem:
-            return problem
-    return "is not the grasp map of the cube held by two soft fingers"
+    return _cube_map_problem(G, case.data["r"])
 
 
 CUBE_GRASP_MAP = Check(
     "cube_grasp_map",
     cube_cases,
     judge_cube,
-    spies=("grasp_map", "contact_grasp_map", "contact_basis"),
+    spies=("cube_contact_frames", "grasp_map", "contact_grasp_map", "contact_basis"),
 )
 
 
@@ -490,5 +640,6 @@ def check_cube_grasp_map(cube_grasp_map, seed: int) -> None:
 
 
 CHECKS = {
-    check.function: check for check in (CONTACT_BASIS, CONTACT_GRASP_MAP, GRASP_MAP, CUBE_GRASP_MAP)
+    check.function: check
+    for check in (CONTACT_BASIS, CONTACT_GRASP_MAP, GRASP_MAP, CUBE_CONTACT_FRAMES, CUBE_GRASP_MAP)
 }

@@ -31,11 +31,19 @@ def contact_basis(model: str) -> np.ndarray:
     return np.eye(6)[:, list(CONTACT_MODELS[model])]
 
 
+def _exact(entry):
+    """A whole number as an exact integer (fast); anything else through ``nsimplify``."""
+    entry = sympy.sympify(entry)
+    if entry.is_Number and float(entry).is_integer():
+        return sympy.Integer(int(entry))
+    return sympy.nsimplify(entry)
+
+
 def contact_grasp_map(R, p, B):
     """``G_i = Ad_{g_oc^{-1}}^T B`` for the contact frame ``(R, p)``; sympy in, sympy out."""
     Ad_T = adjoint(inverse_transform(transform_from(R, p))).T
     if isinstance(Ad_T, sympy.MatrixBase):
-        return Ad_T * sympy.Matrix(B).applyfunc(sympy.nsimplify)
+        return Ad_T * sympy.Matrix(B).applyfunc(_exact)
     return Ad_T @ np.asarray(B, dtype=float)
 
 
