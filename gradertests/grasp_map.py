@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import inspect
 import itertools
-from collections.abc import Callable
 from fractions import Fraction
 
 import numpy as np
@@ -451,28 +450,23 @@ def _frames_problem(frames: object, r: object, subject: str = "the frame of cont
     return f"{subject} {i + 1} {problems[i]}"
 
 
-def _cube_r_cases(seed: int, data: Callable[[object], dict]) -> list[Case]:
-    """Two positive symbols (named r and a) and three numbers, one of them r = 1."""
+def cube_cases(seed: int) -> list[Case]:
+    """The half side: two positive symbols (named r and a) and three numbers, one of them 1."""
     rng = as_rng(seed)
     numbers = [1, float(rng.choice([0.5, 0.75])), float(rng.choice([2.5, 3.0]))]
     symbols = [(name, sympy.Symbol(name, positive=True)) for name in ("r", "a")]
     cases = [
-        Case(f"a positive sympy symbol {name} as the half side", args=(s,), data=data(s))
+        Case(f"a positive sympy symbol {name} as the half side", args=(s,), data=dict(r=s))
         for name, s in symbols
     ]
     return cases + [
         Case(
             f"the cube of half side r = {Fraction(number).limit_denominator()}",
             args=(number,),
-            data=data(number),
+            data=dict(r=number),
         )
         for number in numbers
     ]
-
-
-def cube_frames_cases(seed: int) -> list[Case]:
-    """The half side as two positive symbols and three numbers."""
-    return _cube_r_cases(seed, lambda r: dict(r=r))
 
 
 def judge_cube_frames(case: Case, outcome: Outcome) -> str | None:
@@ -482,7 +476,7 @@ def judge_cube_frames(case: Case, outcome: Outcome) -> str | None:
     return _frames_problem(outcome.value, case.data["r"])
 
 
-CUBE_CONTACT_FRAMES = Check("cube_contact_frames", cube_frames_cases, judge_cube_frames)
+CUBE_CONTACT_FRAMES = Check("cube_contact_frames", cube_cases, judge_cube_frames)
 
 
 def check_cube_contact_frames(cube_contact_frames, seed: int) -> None:
@@ -604,11 +598,6 @@ def _cube_map_problem(G: sympy.Matrix, r: object) -> str:
         if not _same(G[:, 4 * i + 3], sympy.Matrix.vstack(sympy.zeros(3, 1), R[:, 2])):
             return f"column {4 * i + 4} is not a soft finger's unit torsion about its normal"
     return "is not the grasp map of the cube held by two soft fingers"
-
-
-def cube_cases(seed: int) -> list[Case]:
-    """The half side as two positive symbols and three numbers."""
-    return _cube_r_cases(seed, lambda r: dict(r=r))
 
 
 def judge_cube(case: Case, outcome: Outcome) -> str | None:
