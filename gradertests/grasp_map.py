@@ -537,7 +537,9 @@ class _CubeUse:
         self.soft_bases = [contact_basis("soft")] + [
             call.outcome.value
             for call, arguments in self.calls["basis"]
-            if arguments["model"] == "soft" and not call.outcome.raised
+            if isinstance(arguments["model"], str)
+            and arguments["model"] == "soft"
+            and not call.outcome.raised
         ]
 
     def frame_ok(self, frame: tuple, i: int) -> bool:

@@ -52,6 +52,8 @@ def encode(value: Any) -> Any:
     if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
         flat = [_encode_float(float(x)) for x in value.astype(float).ravel()]
         return {"__ndarray__": flat, "shape": list(value.shape)}
+    if isinstance(value, np.ndarray) and value.dtype == object:  # e.g. sympy entries
+        return {"__objects__": [encode(v) for v in value.ravel()], "shape": list(value.shape)}
     if isinstance(value, tuple):
         return {"__tuple__": [encode(v) for v in value]}
     if isinstance(value, list):
@@ -73,6 +75,9 @@ def decode(data: Any) -> Any:
     --------
     >>> decode(encode((np.array([[1, 2]]), "x")))
     (array([[1., 2.]]), 'x')
+    >>> import sympy
+    >>> decode(encode(np.array([0, -sympy.Symbol("r"), 0])))
+    array([0, -r, 0], dtype=object)
     """
     if isinstance(data, list):
         return [decode(v) for v in data]
@@ -83,6 +88,11 @@ def decode(data: Any) -> Any:
             float(x["__float__"]) if isinstance(x, dict) else float(x) for x in data["__ndarray__"]
         ]
         return np.array(flat, dtype=float).reshape(data["shape"])
+    if "__objects__" in data:
+        items = [decode(v) for v in data["__objects__"]]
+        array = np.empty(len(items), dtype=object)
+        array[:] = items
+        return array.reshape(data["shape"])
     if "__float__" in data:
         return float(data["__float__"])
     if "__tuple__" in data:
