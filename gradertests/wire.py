@@ -52,6 +52,8 @@ def encode(value: Any) -> Any:
     if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
         flat = [_encode_float(float(x)) for x in value.astype(float).ravel()]
         return {"__ndarray__": flat, "shape": list(value.shape)}
+    if isinstance(value, np.ndarray) and value.dtype == object:  # e.g. sympy entries
+        return {"__objects__": [encode(v) for v in value.ravel()], "shape": list(value.shape)}
     if isinstance(value, tuple):
         return {"__tuple__": [encode(v) for v in value]}
     if isinstance(value, list):
@@ -81,6 +83,9 @@ def decode(data: Any) -> Any:
     Traceback (most recent call last):
     ...
     gradertests.wire.WireError: ndarray: shape [3] does not fit 1 entries
+    >>> import sympy
+    >>> decode(encode(np.array([0, -sympy.Symbol("r"), 0])))
+    array([0, -r, 0], dtype=object)
     """
     try:
         return _decode(data, 0)
@@ -104,6 +109,8 @@ def _decode(data: Any, depth: int) -> Any:
         raise WireError(f"data: unexpected {type(data).__name__}")
     if "__ndarray__" in data:
         return _array(data.get("__ndarray__"), data.get("shape"))
+    if "__objects__" in data:
+        return _objects(data.get("__objects__"), data.get("shape"), depth)
     if "__float__" in data:
         return _special_float(data["__float__"])
     if "__tuple__" in data and isinstance(data["__tuple__"], list):
@@ -123,14 +130,27 @@ def _special_float(text: Any) -> float:
     return float(text)
 
 
-def _array(flat: Any, shape: Any) -> np.ndarray:
-    """A float array from its flat entries (numbers, or special floats) and its shape."""
+def _check_shape(flat: Any, shape: Any) -> None:
+    """Refuse entries and a shape that an encoded array cannot have."""
     if not isinstance(flat, list) or not isinstance(shape, list) or len(shape) > 32:
         raise WireError("ndarray: entries and shape must be lists")
     if not all(type(n) is int and n >= 0 for n in shape):
         raise WireError("ndarray: a shape holds non-negative integers")
     if math.prod(shape) != len(flat):
         raise WireError(f"ndarray: shape {shape} does not fit {len(flat)} entries")
+
+
+def _objects(flat: Any, shape: Any, depth: int) -> np.ndarray:
+    """An object array (e.g. of sympy entries) from its flat encoded entries and its shape."""
+    _check_shape(flat, shape)
+    array = np.empty(len(flat), dtype=object)
+    array[:] = [_decode(v, depth + 1) for v in flat]
+    return array.reshape(shape)
+
+
+def _array(flat: Any, shape: Any) -> np.ndarray:
+    """A float array from its flat entries (numbers, or special floats) and its shape."""
+    _check_shape(flat, shape)
     values = []
     for x in flat:
         if isinstance(x, dict) and len(x) == 1 and "__float__" in x:
