@@ -1,8 +1,11 @@
 """Seeded random problems with known answers: LPs, QPs and linear systems.
 
-Each generator builds its problem backwards from the optimality (KKT) conditions,
-so the optimum is known by construction and a visible test can compare against it
-without solving anything. The generators do not solve problems; they make them.
+Each generator builds its problem backwards from a certificate of what it is: the
+optimality (KKT) conditions for a problem with an optimum, a Farkas vector for an
+infeasible one, a feasible point and a ray for an unbounded one. So the answer is
+known by construction, the certificate comes with the problem (see
+:class:`ConvexProgram`), and a test can check it without solving anything. The
+generators do not solve problems; they make them.
 
 Every generator takes ``rng``: a ``numpy.random.Generator``, a seed, or ``None``.
 """
@@ -32,7 +35,20 @@ class ConvexProgram:
     """An LP (``Q is None``) or QP ``min x^T Q x + q^T x s.t. A x <= b, D x = e``.
 
     For an LP the linear term is ``c``; for a QP it is ``q``. ``x_opt`` is the
-    unique optimal point and ``value`` the optimal value, both known by construction.
+    unique optimal point and ``value`` the optimal value, both known by construction
+    (NaN and +-inf for a problem without an optimum).
+
+    The certificates that prove what the problem is, each checkable with a matrix
+    product (see ``tests/test_problems.py``):
+
+    - ``lam`` (``>= 0``) and ``nu``: multipliers of ``A x <= b`` and ``D x = e``
+      with ``2 Q x_opt + q + A^T lam + D^T nu = 0`` (``Q`` term absent for an LP)
+      and ``lam_i > 0`` only on rows tight at ``x_opt``: the KKT conditions. For
+      :func:`infeasible_lp`, ``c + A^T lam = 0``: a feasible point of the dual LP.
+    - ``farkas`` (``>= 0``): ``A^T farkas = 0`` and ``b^T farkas < 0``, so no ``x``
+      has ``A x <= b`` (:func:`infeasible_lp`).
+    - ``ray`` and ``x_feasible``: ``A x_feasible <= b``, ``A ray <= 0`` and
+      ``c^T ray < 0``, so ``c^T x`` decreases without bound (:func:`unbounded_lp`).
     """
 
     q: np.ndarray
@@ -43,6 +59,11 @@ class ConvexProgram:
     x_opt: np.ndarray
     value: float
     Q: np.ndarray | None = None
+    lam: np.ndarray | None = None
+    nu: np.ndarray | None = None
+    farkas: np.ndarray | None = None
+    ray: np.ndarray | None = None
+    x_feasible: np.ndarray | None = None
 
     @property
     def c(self) -> np.ndarray:
@@ -135,6 +156,8 @@ def random_lp(
         e=e if m_eq else None,
         x_opt=x_opt,
         value=float(c @ x_opt),
+        lam=lam,
+        nu=nu if m_eq else None,
     )
 
 
@@ -181,6 +204,8 @@ def random_qp(
         x_opt=x_opt,
         value=float(x_opt @ Q @ x_opt + q @ x_opt),
         Q=Q,
+        lam=lam if m_ineq else None,
+        nu=nu if m_eq else None,
     )
 
 
@@ -224,16 +249,25 @@ def random_linear_system(
 
 
 def infeasible_lp(n: int = 2, rng: np.random.Generator | int | None = None) -> ConvexProgram:
-    """An LP whose constraints ``A x <= b`` have no solution.
+    """An LP whose constraints ``A x <= b`` have no solution, while its dual is feasible.
 
-    Two of its rows ask ``a^T x <= beta`` and ``a^T x >= beta + 1``; ``x_opt`` is
-    NaN and ``value`` is ``+inf`` (the convention for an infeasible minimum).
+    Two of its rows ask ``a^T x <= beta`` and ``a^T x >= beta + 1``: the Farkas
+    vector ``farkas = (1, 1, 0, ..., 0)`` has ``A^T farkas = 0`` and
+    ``b^T farkas = -1 < 0``. The cost is ``c = -A^T lam`` for a random ``lam >= 0``,
+    so the dual LP ``max -b^T lam s.t. A^T lam = -c, lam >= 0`` is feasible (and
+    unbounded along ``farkas``): a clean primal infeasibility, which no correct
+    solver can mistake for unboundedness. ``x_opt`` is NaN and ``value`` is ``+inf``
+    (the convention for an infeasible minimum).
 
     Examples
     --------
     >>> lp = infeasible_lp(rng=0)
     >>> lp.value
     inf
+    >>> float(lp.b @ lp.farkas), bool(np.allclose(lp.A.T @ lp.farkas, 0))
+    (-1.0, True)
+    >>> bool(np.all(lp.lam >= 0) and np.allclose(lp.c + lp.A.T @ lp.lam, 0))
+    True
     """
     n = as_positive_int(n, "n")
     rng = as_rng(rng)
@@ -242,22 +276,35 @@ def infeasible_lp(n: int = 2, rng: np.random.Generator | int | None = None) -> C
     extra = rng.normal(size=(n, n))
     A = np.vstack([a, -a, extra])
     b = np.concatenate([[beta, -beta - 1.0], np.abs(rng.normal(size=n)) + 1.0])
+    lam = rng.uniform(0.0, 1.0, size=n + 2)
+    farkas = np.concatenate([[1.0, 1.0], np.zeros(n)])
     return ConvexProgram(
-        q=rng.normal(size=n), A=A, b=b, D=None, e=None, x_opt=np.full(n, np.nan), value=np.inf
+        q=-(A.T @ lam),
+        A=A,
+        b=b,
+        D=None,
+        e=None,
+        x_opt=np.full(n, np.nan),
+        value=np.inf,
+        lam=lam,
+        farkas=farkas,
     )
 
 
 def unbounded_lp(n: int = 2, rng: np.random.Generator | int | None = None) -> ConvexProgram:
     """A feasible LP whose objective decreases without bound along a ray.
 
-    Every row satisfies ``a_i^T d <= 0`` for a direction ``d`` with ``c^T d < 0``;
-    ``x_opt`` is NaN and ``value`` is ``-inf``.
+    ``x_feasible = 0`` satisfies ``A x <= b`` (``b > 0``), every row has
+    ``a_i^T ray < 0`` and ``c^T ray = -1``, so ``c^T (t ray)`` goes to ``-inf``
+    while ``t ray`` stays feasible. ``x_opt`` is NaN and ``value`` is ``-inf``.
 
     Examples
     --------
     >>> lp = unbounded_lp(rng=0)
     >>> lp.value
     -inf
+    >>> bool(np.all(lp.A @ lp.ray < 0)), round(float(lp.c @ lp.ray), 12)
+    (True, -1.0)
     """
     n = as_positive_int(n, "n")
     rng = as_rng(rng)
@@ -268,4 +315,14 @@ def unbounded_lp(n: int = 2, rng: np.random.Generator | int | None = None) -> Co
     b = rng.uniform(0.5, 2.0, size=n + 2)
     c = -d + 0.1 * rng.normal(size=n)
     c -= (c @ d + 1.0) * d  # c^T d = -1
-    return ConvexProgram(q=c, A=A, b=b, D=None, e=None, x_opt=np.full(n, np.nan), value=-np.inf)
+    return ConvexProgram(
+        q=c,
+        A=A,
+        b=b,
+        D=None,
+        e=None,
+        x_opt=np.full(n, np.nan),
+        value=-np.inf,
+        ray=d,
+        x_feasible=np.zeros(n),
+    )
