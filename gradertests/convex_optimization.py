@@ -2,8 +2,13 @@
 
 A hidden test cell calls one ``check_*`` function with the student's function and a
 seed. Every judgement is a property of the returned point: feasibility and an
-objective value no worse than an independent solve (optimal points need not be
-unique), or the right error on an infeasible or unbounded problem.
+objective value no worse than the optimum (optimal points need not be unique), or
+the right error on an infeasible or unbounded problem.
+
+What each case expects comes from how it was built, never from a solver's status:
+every LP and QP case is made from a certificate of what it is (KKT multipliers, a
+Farkas vector, a ray; see :mod:`graspkit.problems`), so its status and optimal
+value are known before anything is solved.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ import inspect
 import numpy as np
 
 from gradertests.harness import Call, Case, Check, Outcome, bind, run
-from gradertests.reference.convex_optimization import lp_optimum, min_norm_point, qp_optimum
+from gradertests.reference.convex_optimization import min_norm_point, qp_optimum
 from graspkit.problems import (
     as_rng,
     infeasible_lp,
@@ -88,36 +93,62 @@ def _judge_program(case: Case, outcome: Outcome, objective) -> str | None:
 # --- solve_lp ----------------------------------------------------------------------
 
 
-def _lp_case(kind: str, c, A=None, b=None, D=None, e=None) -> Case:
-    reference = lp_optimum(c, A, b, D, e)
-    data = dict(c=c, A=A, b=b, D=D, e=e, n=len(c), status=reference.status, value=reference.value)
+def _lp_case(kind: str, status: str, value: float, c, A=None, b=None, D=None, e=None) -> Case:
+    data = dict(c=c, A=A, b=b, D=D, e=e, n=len(c), status=status, value=value)
     return Case(kind, args=(c, A, b, D, e), data=data)
 
 
+def _box(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The box ``-1 <= x_i <= 1`` as ``A x <= b``."""
+    return np.vstack([np.eye(n), -np.eye(n)]), np.ones(2 * n)
+
+
 def lp_cases(seed: int) -> list[Case]:
-    """Feasible LPs of several shapes, one with a face of optima, one infeasible, one unbounded."""
+    """Feasible LPs of several shapes, one with a face of optima, one infeasible, one unbounded.
+
+    Every expected status and value is known by construction: ``random_lp`` from its
+    KKT point; over the box ``|x_i| <= 1`` the minimum of ``c^T x`` is ``-|c|_1``;
+    with ``c = D^T y`` the cost is constant, ``c^T x0``, on ``D x = D x0``;
+    ``infeasible_lp`` has a Farkas vector and ``unbounded_lp`` a ray.
+    """
     rng = as_rng(seed)
     lp = random_lp(n=3, m_ineq=7, rng=rng)
     lp_eq = random_lp(n=4, m_ineq=8, m_eq=2, rng=rng)
     face_c = rng.normal(size=4) * np.array([1.0, 1.0, 0.0, 0.0])
-    box_A, box_b = np.vstack([np.eye(4), -np.eye(4)]), np.ones(8)
     D_only = rng.normal(size=(2, 3))
     x0 = rng.normal(size=3)
+    c_row_space = D_only.T @ rng.normal(size=2)
     bad, unbounded = infeasible_lp(n=3, rng=rng), unbounded_lp(n=3, rng=rng)
+    optimal = "optimal"
     return [
-        _lp_case("a random LP with inequality constraints only", lp.c, lp.A, lp.b),
-        _lp_case("a random LP with inequality and equality constraints", *_lp_args(lp_eq)),
-        _lp_case("an LP over a box whose optimal points form a whole face", face_c, box_A, box_b),
+        _lp_case(
+            "a random LP with inequality constraints only", optimal, lp.value, lp.c, lp.A, lp.b
+        ),
+        _lp_case(
+            "a random LP with inequality and equality constraints",
+            optimal,
+            lp_eq.value,
+            *_lp_args(lp_eq),
+        ),
+        _lp_case(
+            "an LP over a box whose optimal points form a whole face",
+            optimal,
+            -float(np.abs(face_c).sum()),
+            face_c,
+            *_box(4),
+        ),
         _lp_case(
             "an LP with equality constraints only (A and b are None)",
-            D_only.T @ rng.normal(size=2),
+            optimal,
+            float(c_row_space @ x0),
+            c_row_space,
             None,
             None,
             D_only,
             D_only @ x0,
         ),
-        _lp_case("an infeasible LP", bad.c, bad.A, bad.b),
-        _lp_case("an unbounded LP", unbounded.c, unbounded.A, unbounded.b),
+        _lp_case("an infeasible LP", "infeasible", np.inf, bad.c, bad.A, bad.b),
+        _lp_case("an unbounded LP", "unbounded", -np.inf, unbounded.c, unbounded.A, unbounded.b),
     ]
 
 
@@ -142,27 +173,49 @@ def check_solve_lp(solve_lp, seed: int) -> None:
 # --- solve_qp ----------------------------------------------------------------------
 
 
-def _qp_case(kind: str, Q, q, A=None, b=None, D=None, e=None) -> Case:
-    reference = qp_optimum(Q, q, A, b, D, e)
-    data = dict(
-        Q=Q, q=q, A=A, b=b, D=D, e=e, n=len(q), status=reference.status, value=reference.value
-    )
+def _qp_case(kind: str, status: str, value: float, Q, q, A=None, b=None, D=None, e=None) -> Case:
+    data = dict(Q=Q, q=q, A=A, b=b, D=D, e=e, n=len(q), status=status, value=value)
     return Case(kind, args=(Q, q, A, b, D, e), data=data)
 
 
+def _singular_box_qp(rng) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(Q, q, value)``: ``Q`` of rank 2 and a KKT point on the box ``|x_i| <= 1``.
+
+    ``x_opt`` has two coordinates at the box's faces with positive multipliers
+    ``lam``, and ``q = -(2 Q x_opt + A^T lam)``: a KKT point of a convex QP is
+    optimal, so ``value`` is the optimum (the optimal points need not be unique).
+    """
+    M = rng.normal(size=(4, 2))
+    Q = M @ M.T
+    A, _ = _box(4)
+    x_opt = rng.uniform(-0.8, 0.8, size=4)
+    signs = rng.choice([-1.0, 1.0], size=2)
+    x_opt[:2] = signs
+    lam = np.zeros(8)
+    lam[[0 if signs[0] > 0 else 4, 1 if signs[1] > 0 else 5]] = rng.uniform(0.5, 2.0, size=2)
+    q = -(2 * Q @ x_opt + A.T @ lam)
+    return Q, q, float(x_opt @ Q @ x_opt + q @ x_opt)
+
+
 def qp_cases(seed: int) -> list[Case]:
-    """Strictly convex and singular QPs, with and without constraints, and two error cases."""
+    """Strictly convex and singular QPs, with and without constraints, and two error cases.
+
+    As for the LPs, every expected status and value is known by construction (a
+    KKT point, a Farkas vector of the constraints, a ray ``d`` with ``Q d = 0`` and
+    ``q^T d < 0``).
+    """
     rng = as_rng(seed)
     qp = random_qp(n=4, m_ineq=5, m_eq=1, n_active=2, rng=rng)
     free = random_qp(n=3, m_ineq=0, m_eq=0, n_active=0, rng=rng)
-    M = rng.normal(size=(4, 2))
-    singular_Q = M @ M.T
-    box_A, box_b = np.vstack([np.eye(4), -np.eye(4)]), np.ones(8)
-    null_direction = np.linalg.svd(M.T)[2][-1]
+    singular_Q, singular_q, singular_value = _singular_box_qp(rng)
+    null_direction = np.linalg.svd(singular_Q)[2][-1]
     bad = infeasible_lp(n=3, rng=rng)
+    optimal = "optimal"
     return [
         _qp_case(
             "a random strictly convex QP with inequality and equality constraints",
+            optimal,
+            qp.value,
             qp.Q,
             qp.q,
             qp.A,
@@ -170,17 +223,28 @@ def qp_cases(seed: int) -> list[Case]:
             qp.D,
             qp.e,
         ),
-        _qp_case("an unconstrained strictly convex QP (A, b, D, e all None)", free.Q, free.q),
+        _qp_case(
+            "an unconstrained strictly convex QP (A, b, D, e all None)",
+            optimal,
+            free.value,
+            free.Q,
+            free.q,
+        ),
         _qp_case(
             "a QP with a singular Q over a box",
+            optimal,
+            singular_value,
             singular_Q,
-            rng.normal(size=4) * 3,
-            box_A,
-            box_b,
+            singular_q,
+            *_box(4),
         ),
-        _qp_case("an infeasible QP", np.eye(3), rng.normal(size=3), bad.A, bad.b),
+        _qp_case(
+            "an infeasible QP", "infeasible", np.inf, np.eye(3), rng.normal(size=3), bad.A, bad.b
+        ),
         _qp_case(
             "an unbounded QP with a singular Q and no constraints",
+            "unbounded",
+            -np.inf,
             singular_Q,
             -null_direction,
         ),

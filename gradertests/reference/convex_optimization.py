@@ -1,7 +1,12 @@
-"""Independent solves of LPs and QPs for the judges of assignment 01.
+"""Reference solves of LPs and QPs for the judges of assignment 01.
 
 These return the optimal *value* and status; the judges compare objective values
-and feasibility, never an argmin that need not be unique.
+and feasibility, never an argmin that need not be unique. They go through
+:func:`graspkit.optimize.solve_problem`, so an optimum is one whose point was
+checked and "infeasible" or "unbounded" was proved by a certificate. The graded
+cases themselves do not need them: their answers are known by construction
+(:func:`gradertests.convex_optimization.lp_cases`); these judge what a student's
+own formulation poses (the QP that ``min_norm_solution`` hands to ``solve_qp``).
 """
 
 from __future__ import annotations
@@ -12,13 +17,14 @@ import cvxpy as cp
 import numpy as np
 
 from gradertests.reference import memoized
+from graspkit.optimize import SolveError, solve_problem
 
 __all__ = ["Optimum", "lp_optimum", "qp_optimum", "min_norm_point"]
 
 
 @dataclass(frozen=True)
 class Optimum:
-    """A reference solve: cvxpy's ``status``, the optimal ``value`` and a point ``x``."""
+    """A reference solve: the ``status``, the optimal ``value`` and a point ``x``."""
 
     status: str
     value: float
@@ -37,11 +43,10 @@ def _constraints(x: cp.Variable, A, b, D, e) -> list:
 def _solve(objective, x: cp.Variable, constraints: list) -> Optimum:
     problem = cp.Problem(cp.Minimize(objective), constraints)
     try:
-        problem.solve()
-    except cp.error.SolverError:
-        return Optimum(cp.SOLVER_ERROR, float("nan"), None)
-    value = float(problem.value) if problem.value is not None else float("nan")
-    return Optimum(problem.status, value, None if x.value is None else np.array(x.value))
+        value = solve_problem(problem)
+    except SolveError as error:
+        return Optimum(error.status, float("nan"), None)
+    return Optimum(cp.OPTIMAL, value, np.array(x.value))
 
 
 @memoized

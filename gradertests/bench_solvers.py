@@ -1,0 +1,180 @@
+"""Solver reliability of assignment 01: the model answers on many generated LPs and QPs.
+
+    python -m gradertests.bench_solvers [--problems 10000] [--seed 0]
+
+Runs the solution notebook's ``solve_lp``, ``solve_qp`` and ``min_norm_solution``
+on ``--problems`` seeded problems of every kind the kit generates: the cases of the
+hidden checks (random LPs with and without equalities, a face of optima, an
+equality-only LP, infeasible and unbounded LPs; strictly convex, unconstrained,
+singular, infeasible and unbounded QPs; consistent, rank-deficient and inconsistent
+linear systems) and two kinds that trip cvxpy's default solver (inconsistent
+equalities, unbounded equality-only LPs). Each outcome is judged by the hidden
+checks' own judges against the answer known by construction; the run prints the
+failures per kind (the kit promises 0) and the time per problem.
+
+In the same run it times :func:`graspkit.optimize.solve_problem` against a bare
+``problem.solve()`` (cvxpy's default solver, no checks) on the same LPs and QPs,
+and counts how often the bare status disagrees with the construction. It ends with::
+
+    solver bench: 0 failures in 10000 problems (... s); solve_problem / bare solve: 1.10x ...
+
+A benchmark, not a test (``make test`` does not run it): nothing here asserts on time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import Counter, defaultdict
+
+import cvxpy as cp
+import numpy as np
+
+from gradertests.convex_optimization import (
+    SOLVE_LP,
+    SOLVE_QP,
+    _lp_case,
+    lp_cases,
+    min_norm_cases,
+    qp_cases,
+)
+from gradertests.course import REPO_ROOT
+from gradertests.harness import Case, evaluate
+from graspkit.checks import quiet
+from graspkit.optimize import SolveError, solve_problem
+from graspkit.problems import as_rng
+
+__all__ = ["extra_lp_cases", "main"]
+
+ASSIGNMENT = "01_convex_optimization"
+CHECKS = {"solve_lp": SOLVE_LP, "solve_qp": SOLVE_QP}
+
+
+def extra_lp_cases(seed: int) -> list[Case]:
+    """Two kinds beyond the hidden checks', known by construction.
+
+    ``D x = e`` with two copies of one row and different right-hand sides is
+    infeasible (``y = (1, -1)`` has ``D^T y = 0``, ``e^T y != 0``); a cost with a
+    part in the null space of ``D`` makes an equality-only LP unbounded along it.
+    """
+    rng = as_rng(seed)
+    row = rng.normal(size=3)
+    D_twice = np.vstack([row, row])
+    e_twice = np.array([0.0, 1.0]) * rng.uniform(0.5, 2.0)
+    D = rng.normal(size=(2, 4))
+    null_direction = np.linalg.svd(D)[2][-1]
+    c = D.T @ rng.normal(size=2) + rng.uniform(0.5, 2.0) * null_direction
+    return [
+        _lp_case("inconsistent equalities", "infeasible", np.inf, rng.normal(size=3), None, None,
+                 D_twice, e_twice),
+        _lp_case("an unbounded equality-only LP", "unbounded", -np.inf, c, None, None, D,
+                 D @ rng.normal(size=4)),
+    ]  # fmt: skip
+
+
+def _cvxpy_problem(function: str, case: Case) -> cp.Problem:
+    """The LP or QP of a case as a fresh cvxpy problem."""
+    data = case.data
+    x = cp.Variable(data["n"])
+    if function == "solve_lp":
+        objective = data["c"] @ x
+    else:
+        Q = (data["Q"] + data["Q"].T) / 2
+        objective = cp.quad_form(x, cp.psd_wrap(Q)) + data["q"] @ x
+    constraints = [] if data["A"] is None else [data["A"] @ x <= data["b"]]
+    constraints += [] if data["D"] is None else [data["D"] @ x == data["e"]]
+    return cp.Problem(cp.Minimize(objective), constraints)
+
+
+def _timed(solve) -> tuple[float, str]:
+    start = time.perf_counter()
+    try:
+        solve()
+        status = "optimal"
+    except SolveError as error:
+        status = error.status
+    except cp.error.SolverError:
+        status = "solver_error"
+    return time.perf_counter() - start, status
+
+
+def _compare(function: str, case: Case, totals: dict, bare_wrong: Counter) -> None:
+    """Time solve_problem and a bare solve of the same problem; note a wrong bare status."""
+    path = "optimal" if case.data["status"] == "optimal" else "no optimum"
+    checked = _cvxpy_problem(function, case)
+    seconds, _ = _timed(lambda: solve_problem(checked))
+    totals["solve_problem", path] += seconds
+    bare = _cvxpy_problem(function, case)
+    seconds, _ = _timed(bare.solve)
+    totals["bare", path] += seconds
+    if bare.status != case.data["status"]:
+        bare_wrong[f"{case.kind}: {bare.status or 'raised SolverError'}"] += 1
+
+
+def _answers() -> dict:
+    from gradertests.submissions import answer_namespace
+
+    return answer_namespace(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the bench and print failures per kind, times and the overhead ratio."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problems", type=int, default=10_000, help="problems to solve")
+    parser.add_argument("--seed", type=int, default=0, help="first seed")
+    args = parser.parse_args(argv)
+    namespace = _answers()
+    builders = {
+        "solve_lp": lambda s: lp_cases(s) + extra_lp_cases(s),
+        "solve_qp": qp_cases,
+        "min_norm_solution": min_norm_cases,
+    }
+    from gradertests.convex_optimization import MIN_NORM_SOLUTION
+
+    checks = {**CHECKS, "min_norm_solution": MIN_NORM_SOLUTION}
+    counts, failures, reasons = Counter(), Counter(), defaultdict(Counter)
+    totals, bare_wrong = Counter(), Counter()
+    solved, seed, start = 0, args.seed, time.perf_counter()
+    while solved < args.problems:
+        for function, build in builders.items():
+            with quiet():
+                cases = build(seed)[: args.problems - solved]
+                outcomes = evaluate(namespace[function], cases, checks[function].spies)
+                for case, outcome in zip(cases, outcomes, strict=True):
+                    counts[case.kind] += 1
+                    problem = checks[function].judge_case(case, outcome)
+                    if problem is not None:
+                        failures[case.kind] += 1
+                        reasons[case.kind][problem] += 1
+                    if function in CHECKS:
+                        _compare(function, case, totals, bare_wrong)
+            solved += len(cases)
+            if solved >= args.problems:
+                break
+        seed += 1
+    elapsed = time.perf_counter() - start
+    print(f"{'kind':<72} {'problems':>8} {'failures':>8}")
+    for kind, count in counts.items():
+        print(f"{kind:<72} {count:>8} {failures[kind]:>8}")
+        for reason, times in reasons[kind].most_common(3):
+            print(f"    {times} x {reason}")
+    print("bare problem.solve() (cvxpy's default solver) disagreeing with the construction:")
+    for what, times in bare_wrong.most_common() or [("none", 0)]:
+        print(f"    {times} x {what}")
+    for path in ("optimal", "no optimum"):
+        mine, bare = totals["solve_problem", path], totals["bare", path]
+        print(
+            f"solve_problem / bare solve, {path}: {mine / bare:.2f}x ({mine:.1f} s / {bare:.1f} s)"
+        )
+    mine = sum(v for (name, _), v in totals.items() if name == "solve_problem")
+    bare = sum(v for (name, _), v in totals.items() if name == "bare")
+    print(
+        f"solver bench: {sum(failures.values())} failures in {solved} problems "
+        f"({elapsed:.1f} s, seeds {args.seed}..{seed - 1}); solve_problem / bare solve: "
+        f"{mine / bare:.2f}x ({mine:.1f} s against {bare:.1f} s on the same LPs and QPs)"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
