@@ -12,11 +12,14 @@ equalities, unbounded equality-only LPs). Each outcome is judged by the hidden
 checks' own judges against the answer known by construction; the run prints the
 failures per kind (the kit promises 0) and the time per problem.
 
-In the same run it times :func:`graspkit.optimize.solve_problem` against a bare
-``problem.solve()`` (cvxpy's default solver, no checks) on the same LPs and QPs,
-and counts how often the bare status disagrees with the construction. It ends with::
+In the same run it times :func:`graspkit.optimize.solve_problem` on the same LPs
+and QPs against a bare ``problem.solve()`` with the solver it picks (the cost of
+the checks and certificates) and with cvxpy's default solver (the cost of the
+whole choice),
+and counts how often the bare solve gets it wrong: a status that disagrees with the
+construction, or an optimal point that fails the hidden check's judge. It ends with::
 
-    solver bench: 0 failures in 10000 problems (... s); solve_problem / bare solve: 1.10x ...
+    solver bench: 0 failures in 10000 problems (... s); solve_problem / bare solve ...
 
 A benchmark, not a test (``make test`` does not run it): nothing here asserts on time.
 """
@@ -39,9 +42,9 @@ from gradertests.convex_optimization import (
     qp_cases,
 )
 from gradertests.course import REPO_ROOT
-from gradertests.harness import Case, evaluate
+from gradertests.harness import Case, Outcome, evaluate
 from graspkit.checks import quiet
-from graspkit.optimize import SolveError, solve_problem
+from graspkit.optimize import SolveError, solve_problem, solvers_for
 from graspkit.problems import as_rng
 
 __all__ = ["extra_lp_cases", "main"]
@@ -99,16 +102,27 @@ def _timed(solve) -> tuple[float, str]:
 
 
 def _compare(function: str, case: Case, totals: dict, bare_wrong: Counter) -> None:
-    """Time solve_problem and a bare solve of the same problem; note a wrong bare status."""
+    """Time solve_problem and a bare solve of the same problem; note where the bare one is wrong.
+
+    The bare solve is wrong when its status differs from the construction's, or when
+    its point fails the hidden check's judge (feasibility, objective value).
+    """
     path = "optimal" if case.data["status"] == "optimal" else "no optimum"
     checked = _cvxpy_problem(function, case)
     seconds, _ = _timed(lambda: solve_problem(checked))
     totals["solve_problem", path] += seconds
+    same = _cvxpy_problem(function, case)
+    seconds, _ = _timed(lambda: same.solve(solver=solvers_for(same)[0]))
+    totals["same solver", path] += seconds
     bare = _cvxpy_problem(function, case)
     seconds, _ = _timed(bare.solve)
     totals["bare", path] += seconds
     if bare.status != case.data["status"]:
-        bare_wrong[f"{case.kind}: {bare.status or 'raised SolverError'}"] += 1
+        bare_wrong[f"{case.kind}: status {bare.status or 'raised SolverError'}"] += 1
+    elif bare.status == "optimal":
+        point = Outcome(value=np.array(bare.variables()[0].value))
+        if CHECKS[function].judge_case(case, point) is not None:
+            bare_wrong[f"{case.kind}: point fails the judge ({bare.solver_stats.solver_name})"] += 1
 
 
 def _answers() -> dict:
@@ -158,20 +172,25 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{kind:<72} {count:>8} {failures[kind]:>8}")
         for reason, times in reasons[kind].most_common(3):
             print(f"    {times} x {reason}")
-    print("bare problem.solve() (cvxpy's default solver) disagreeing with the construction:")
+    print("bare problem.solve() (cvxpy's default solver) wrong against the construction:")
     for what, times in bare_wrong.most_common() or [("none", 0)]:
         print(f"    {times} x {what}")
-    for path in ("optimal", "no optimum"):
-        mine, bare = totals["solve_problem", path], totals["bare", path]
-        print(
-            f"solve_problem / bare solve, {path}: {mine / bare:.2f}x ({mine:.1f} s / {bare:.1f} s)"
-        )
-    mine = sum(v for (name, _), v in totals.items() if name == "solve_problem")
-    bare = sum(v for (name, _), v in totals.items() if name == "bare")
+    print("time of solve_problem / time of a bare problem.solve() on the same problems:")
+    for baseline in ("same solver", "bare"):
+        for path in ("optimal", "no optimum"):
+            mine, other = totals["solve_problem", path], totals[baseline, path]
+            print(
+                f"    {baseline:<11} {path:<10}: {mine / other:.2f}x ({mine:.1f} s / {other:.1f} s)"
+            )
+
+    def total(name: str) -> float:
+        return sum(v for (key, _), v in totals.items() if key == name)
+
     print(
         f"solver bench: {sum(failures.values())} failures in {solved} problems "
-        f"({elapsed:.1f} s, seeds {args.seed}..{seed - 1}); solve_problem / bare solve: "
-        f"{mine / bare:.2f}x ({mine:.1f} s against {bare:.1f} s on the same LPs and QPs)"
+        f"({elapsed:.1f} s, seeds {args.seed}..{seed - 1}); solve_problem / bare solve with "
+        f"the same solver: {total('solve_problem') / total('same solver'):.2f}x, / cvxpy's "
+        f"default: {total('solve_problem') / total('bare'):.2f}x"
     )
     return 0
 
