@@ -93,9 +93,16 @@ def _judge_program(case: Case, outcome: Outcome, objective) -> str | None:
 # --- solve_lp ----------------------------------------------------------------------
 
 
-def _lp_case(kind: str, status: str, value: float, c, A=None, b=None, D=None, e=None) -> Case:
+def _lp_case(
+    kind: str, status: str, value: float, c, A=None, b=None, D=None, e=None, certificate=None
+) -> Case:
+    """A case whose ``status`` and ``value`` are known by construction.
+
+    ``certificate`` proves a non-optimal status (a Farkas vector of ``A x <= b``, or
+    a ray); the tests check it, the judge does not need it.
+    """
     data = dict(c=c, A=A, b=b, D=D, e=e, n=len(c), status=status, value=value)
-    return Case(kind, args=(c, A, b, D, e), data=data)
+    return Case(kind, args=(c, A, b, D, e), data=data | dict(certificate=certificate))
 
 
 def _box(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -147,8 +154,18 @@ def lp_cases(seed: int) -> list[Case]:
             D_only,
             D_only @ x0,
         ),
-        _lp_case("an infeasible LP", "infeasible", np.inf, bad.c, bad.A, bad.b),
-        _lp_case("an unbounded LP", "unbounded", -np.inf, unbounded.c, unbounded.A, unbounded.b),
+        _lp_case(
+            "an infeasible LP", "infeasible", np.inf, bad.c, bad.A, bad.b, certificate=bad.farkas
+        ),
+        _lp_case(
+            "an unbounded LP",
+            "unbounded",
+            -np.inf,
+            unbounded.c,
+            unbounded.A,
+            unbounded.b,
+            certificate=unbounded.ray,
+        ),
     ]
 
 
@@ -173,9 +190,12 @@ def check_solve_lp(solve_lp, seed: int) -> None:
 # --- solve_qp ----------------------------------------------------------------------
 
 
-def _qp_case(kind: str, status: str, value: float, Q, q, A=None, b=None, D=None, e=None) -> Case:
+def _qp_case(
+    kind: str, status: str, value: float, Q, q, A=None, b=None, D=None, e=None, certificate=None
+) -> Case:
+    """As :func:`_lp_case`, for ``min x^T Q x + q^T x``."""
     data = dict(Q=Q, q=q, A=A, b=b, D=D, e=e, n=len(q), status=status, value=value)
-    return Case(kind, args=(Q, q, A, b, D, e), data=data)
+    return Case(kind, args=(Q, q, A, b, D, e), data=data | dict(certificate=certificate))
 
 
 def _singular_box_qp(rng) -> tuple[np.ndarray, np.ndarray, float]:
@@ -239,7 +259,14 @@ def qp_cases(seed: int) -> list[Case]:
             *_box(4),
         ),
         _qp_case(
-            "an infeasible QP", "infeasible", np.inf, np.eye(3), rng.normal(size=3), bad.A, bad.b
+            "an infeasible QP",
+            "infeasible",
+            np.inf,
+            np.eye(3),
+            rng.normal(size=3),
+            bad.A,
+            bad.b,
+            certificate=bad.farkas,
         ),
         _qp_case(
             "an unbounded QP with a singular Q and no constraints",
@@ -247,6 +274,7 @@ def qp_cases(seed: int) -> list[Case]:
             -np.inf,
             singular_Q,
             -null_direction,
+            certificate=null_direction,
         ),
     ]
 
