@@ -195,3 +195,10 @@ def test_a_named_solver_is_used_first():
 def test_not_a_problem_is_a_type_error():
     with pytest.raises(TypeError, match="problem: expected a cvxpy.Problem, got int"):
         solve_problem(3)
+
+
+def test_integer_problems_are_not_judged_by_their_relaxation():
+    x = cp.Variable(2, integer=True)
+    # The relaxation is feasible (x = 0.6); no integer point lies in [0.5, 0.7].
+    assert status_of(cp.Problem(cp.Minimize(cp.sum(x)), [x >= 0.5, x <= 0.7])) == "infeasible"
+    assert solve_problem(cp.Problem(cp.Minimize(cp.sum(x)), [x >= 0.5, x <= 1.7])) == 2.0

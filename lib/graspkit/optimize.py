@@ -131,9 +131,12 @@ def _attempt(problem: cp.Problem, solver: str, options: dict) -> str:
 
 def _standard_form(problem: cp.Problem) -> StandardQP | None:
     """The problem as ``min 1/2 x^T P x + q^T x, A x = b, F x <= g``; ``None`` if not a QP."""
-    if not problem.is_qp():
+    if not problem.is_qp() or problem.is_mixed_integer():
+        return None  # integer variables: the certificates would speak of the relaxation
+    try:
+        data = problem.get_problem_data(cp.OSQP)[0]
+    except cp.error.SolverError:
         return None
-    data = problem.get_problem_data(cp.OSQP)[0]
     return StandardQP(data["P"], data["q"], data["A"], data["b"], data["F"], data["G"])
 
 
