@@ -98,8 +98,10 @@ def _lp_case(
 ) -> Case:
     """A case whose ``status`` and ``value`` are known by construction.
 
-    ``certificate`` proves a non-optimal status (a Farkas vector of ``A x <= b``, or
-    a ray); the tests check it, the judge does not need it.
+    ``certificate`` proves the status: ``(x, lam, nu)`` satisfying the KKT conditions
+    for an optimal case (its objective at ``x`` is ``value``), a Farkas vector of
+    ``A x <= b`` for an infeasible one, a ray for an unbounded one. The tests check
+    it; the judge does not need it.
     """
     data = dict(c=c, A=A, b=b, D=D, e=e, n=len(c), status=status, value=value)
     return Case(kind, args=(c, A, b, D, e), data=data | dict(certificate=certificate))
@@ -124,18 +126,28 @@ def lp_cases(seed: int) -> list[Case]:
     face_c = rng.normal(size=4) * np.array([1.0, 1.0, 0.0, 0.0])
     D_only = rng.normal(size=(2, 3))
     x0 = rng.normal(size=3)
-    c_row_space = D_only.T @ rng.normal(size=2)
+    y_only = rng.normal(size=2)
+    c_row_space = D_only.T @ y_only
+    face_x = -np.sign(face_c)
+    face_lam = np.concatenate([np.maximum(-face_c, 0), np.maximum(face_c, 0)])
     bad, unbounded = infeasible_lp(n=3, rng=rng), unbounded_lp(n=3, rng=rng)
     optimal = "optimal"
     return [
         _lp_case(
-            "a random LP with inequality constraints only", optimal, lp.value, lp.c, lp.A, lp.b
+            "a random LP with inequality constraints only",
+            optimal,
+            lp.value,
+            lp.c,
+            lp.A,
+            lp.b,
+            certificate=(lp.x_opt, lp.lam, None),
         ),
         _lp_case(
             "a random LP with inequality and equality constraints",
             optimal,
             lp_eq.value,
             *_lp_args(lp_eq),
+            certificate=(lp_eq.x_opt, lp_eq.lam, lp_eq.nu),
         ),
         _lp_case(
             "an LP over a box whose optimal points form a whole face",
@@ -143,6 +155,7 @@ def lp_cases(seed: int) -> list[Case]:
             -float(np.abs(face_c).sum()),
             face_c,
             *_box(4),
+            certificate=(face_x, face_lam, None),
         ),
         _lp_case(
             "an LP with equality constraints only (A and b are None)",
@@ -153,6 +166,7 @@ def lp_cases(seed: int) -> list[Case]:
             None,
             D_only,
             D_only @ x0,
+            certificate=(x0, None, -y_only),
         ),
         _lp_case(
             "an infeasible LP", "infeasible", np.inf, bad.c, bad.A, bad.b, certificate=bad.farkas
@@ -198,12 +212,12 @@ def _qp_case(
     return Case(kind, args=(Q, q, A, b, D, e), data=data | dict(certificate=certificate))
 
 
-def _singular_box_qp(rng) -> tuple[np.ndarray, np.ndarray, float]:
-    """``(Q, q, value)``: ``Q`` of rank 2 and a KKT point on the box ``|x_i| <= 1``.
+def _singular_box_qp(rng) -> tuple[np.ndarray, ...]:
+    """``(Q, q, x_opt, lam)``: ``Q`` of rank 2 and a KKT point on the box ``|x_i| <= 1``.
 
     ``x_opt`` has two coordinates at the box's faces with positive multipliers
     ``lam``, and ``q = -(2 Q x_opt + A^T lam)``: a KKT point of a convex QP is
-    optimal, so ``value`` is the optimum (the optimal points need not be unique).
+    optimal, so its value is the optimum (the optimal points need not be unique).
     """
     M = rng.normal(size=(4, 2))
     Q = M @ M.T
@@ -214,7 +228,7 @@ def _singular_box_qp(rng) -> tuple[np.ndarray, np.ndarray, float]:
     lam = np.zeros(8)
     lam[[0 if signs[0] > 0 else 4, 1 if signs[1] > 0 else 5]] = rng.uniform(0.5, 2.0, size=2)
     q = -(2 * Q @ x_opt + A.T @ lam)
-    return Q, q, float(x_opt @ Q @ x_opt + q @ x_opt)
+    return Q, q, x_opt, lam
 
 
 def qp_cases(seed: int) -> list[Case]:
@@ -227,7 +241,7 @@ def qp_cases(seed: int) -> list[Case]:
     rng = as_rng(seed)
     qp = random_qp(n=4, m_ineq=5, m_eq=1, n_active=2, rng=rng)
     free = random_qp(n=3, m_ineq=0, m_eq=0, n_active=0, rng=rng)
-    singular_Q, singular_q, singular_value = _singular_box_qp(rng)
+    singular_Q, singular_q, singular_x, singular_lam = _singular_box_qp(rng)
     null_direction = np.linalg.svd(singular_Q)[2][-1]
     bad = infeasible_lp(n=3, rng=rng)
     optimal = "optimal"
@@ -242,6 +256,7 @@ def qp_cases(seed: int) -> list[Case]:
             qp.b,
             qp.D,
             qp.e,
+            certificate=(qp.x_opt, qp.lam, qp.nu),
         ),
         _qp_case(
             "an unconstrained strictly convex QP (A, b, D, e all None)",
@@ -249,14 +264,16 @@ def qp_cases(seed: int) -> list[Case]:
             free.value,
             free.Q,
             free.q,
+            certificate=(free.x_opt, None, None),
         ),
         _qp_case(
             "a QP with a singular Q over a box",
             optimal,
-            singular_value,
+            float(singular_x @ singular_Q @ singular_x + singular_q @ singular_x),
             singular_Q,
             singular_q,
             *_box(4),
+            certificate=(singular_x, singular_lam, None),
         ),
         _qp_case(
             "an infeasible QP",
