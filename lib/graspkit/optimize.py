@@ -47,10 +47,16 @@ _EXPLANATIONS = {
     cp.INFEASIBLE_INACCURATE: "the solver believes no point satisfies all the constraints",
     cp.UNBOUNDED: "the objective decreases without bound on the feasible set",
     cp.UNBOUNDED_INACCURATE: "the solver believes the objective decreases without bound",
-    "infeasible_or_unbounded": "the solver found the problem infeasible or unbounded",
+    cp.settings.INFEASIBLE_OR_UNBOUNDED: "the solver found the problem infeasible or unbounded",
     cp.OPTIMAL_INACCURATE: "the solver stopped before reaching the requested accuracy",
     cp.USER_LIMIT: "the solver hit an iteration or time limit",
     cp.SOLVER_ERROR: "the solver failed",
+}
+
+#: What proves a status that certificates settled, for the error message.
+_PROOFS = {
+    cp.INFEASIBLE: "proved by a Farkas certificate",
+    cp.UNBOUNDED: "proved by a feasible point and a ray",
 }
 
 #: Options every cvxpy solver understands; only these are passed to a fallback solver.
@@ -228,7 +234,7 @@ def solve_problem(problem: cp.Problem, **solve_options: Any) -> float:
         if attempt == 0:
             verdict = _settle(problem)
             if verdict in (cp.INFEASIBLE, cp.UNBOUNDED):
-                raise SolveError(verdict)
+                raise SolveError(verdict, _PROOFS[verdict])
             if verdict is None and status in (cp.INFEASIBLE, cp.UNBOUNDED):
                 raise SolveError(status)  # the solver's word: nothing could check it
     if status == "unverified":
