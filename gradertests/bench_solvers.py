@@ -1,6 +1,6 @@
 """Solver reliability of assignment 01: the model answers on many generated LPs and QPs.
 
-    python -m gradertests.bench_solvers [--problems 10000] [--seed 0]
+    python -m gradertests.bench_solvers [--problems 10000] [--seed 0] [--compare-every 10]
 
 Runs the solution notebook's ``solve_lp``, ``solve_qp`` and ``min_norm_solution``
 on ``--problems`` seeded problems of every kind the kit generates: the cases of the
@@ -12,12 +12,12 @@ equalities, unbounded equality-only LPs). Each outcome is judged by the hidden
 checks' own judges against the answer known by construction; the run prints the
 failures per kind (the kit promises 0) and the time per problem.
 
-In the same run it times :func:`graspkit.optimize.solve_problem` on the same LPs
-and QPs against a bare ``problem.solve()`` with the solver it picks (the cost of
-the checks and certificates) and with cvxpy's default solver (the cost of the
-whole choice),
-and counts how often the bare solve gets it wrong: a status that disagrees with the
-construction, or an optimal point that fails the hidden check's judge. It ends with::
+In the same run it times :func:`graspkit.optimize.solve_problem`, on every
+``--compare-every``-th LP or QP, against a bare ``problem.solve()`` with the
+solver it picks (the cost of the checks and certificates) and with cvxpy's
+default solver (the cost of the whole choice), and counts how often the bare
+solve gets it wrong: a status that disagrees with the construction, or an optimal
+point that fails the hidden check's judge. It ends with::
 
     solver bench: 0 failures in 10000 problems (... s); solve_problem / bare solve ...
 
@@ -27,6 +27,7 @@ A benchmark, not a test (``make test`` does not run it): nothing here asserts on
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections import Counter, defaultdict
 
@@ -111,6 +112,7 @@ def _compare(function: str, case: Case, totals: dict, bare_wrong: Counter) -> No
     checked = _cvxpy_problem(function, case)
     seconds, _ = _timed(lambda: solve_problem(checked))
     totals["solve_problem", path] += seconds
+    totals["compared", path] += 1
     same = _cvxpy_problem(function, case)
     seconds, _ = _timed(lambda: same.solve(solver=solvers_for(same)[0]))
     totals["same solver", path] += seconds
@@ -136,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=10_000, help="problems to solve")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
+    parser.add_argument(
+        "--compare-every", type=int, default=10, help="time solve_problem on every k-th LP/QP"
+    )
     args = parser.parse_args(argv)
     namespace = _answers()
     builders = {
@@ -160,9 +165,16 @@ def main(argv: list[str] | None = None) -> int:
                     if problem is not None:
                         failures[case.kind] += 1
                         reasons[case.kind][problem] += 1
-                    if function in CHECKS:
+                    if function in CHECKS and sum(counts.values()) % args.compare_every == 0:
                         _compare(function, case, totals, bare_wrong)
             solved += len(cases)
+            if solved // 500 > (solved - len(cases)) // 500:
+                print(
+                    f"{solved} problems, {sum(failures.values())} failures, "
+                    f"{time.perf_counter() - start:.0f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
             if solved >= args.problems:
                 break
         seed += 1
@@ -172,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{kind:<72} {count:>8} {failures[kind]:>8}")
         for reason, times in reasons[kind].most_common(3):
             print(f"    {times} x {reason}")
-    print("bare problem.solve() (cvxpy's default solver) wrong against the construction:")
+    compared = int(totals["compared", "optimal"] + totals["compared", "no optimum"])
+    print(f"bare problem.solve() (cvxpy's default) wrong, of {compared} LPs/QPs compared:")
     for what, times in bare_wrong.most_common() or [("none", 0)]:
         print(f"    {times} x {what}")
     print("time of solve_problem / time of a bare problem.solve() on the same problems:")
@@ -183,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"    {baseline:<11} {path:<10}: {mine / other:.2f}x ({mine:.1f} s / {other:.1f} s)"
             )
 
-    def total(name: str) -> float:
+    def total(name: str) -> float:  # over both paths
         return sum(v for (key, _), v in totals.items() if key == name)
 
     print(
