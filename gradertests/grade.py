@@ -56,7 +56,7 @@ from gradertests.harness import Check, Verdict, judge, outcome_from_wire
 from gradertests.sandbox import LineReader
 from gradertests.wire import encode
 
-__all__ = ["Limits", "grade", "main"]
+__all__ = ["Limits", "NotIsolated", "grade", "main"]
 
 HIDDEN_CALL = re.compile(
     r"from gradertests\.(\w+) import check_(\w+)\s+check_\2\((\w+), seed=(\d+)\)\s*$"
@@ -77,6 +77,7 @@ class Limits:
     output_kb_per_cell: int = 256
     output_kb_per_notebook: int = 2048
     display_mb_per_notebook: int = 32
+    processes: int = 32
 
 
 @dataclass
@@ -104,6 +105,7 @@ class Job:
     results: dict[int, dict] = field(default_factory=dict)
     protections: list[str] = field(default_factory=list)
     restarts: int = 0
+    deadline: float | None = None  # one wall-clock budget for every attempt (monotonic)
     cpu_seconds: float = 0.0
     stopped: str | None = None
     grader_error: str = ""
@@ -215,11 +217,21 @@ def _job_cells(job: Job) -> list[dict]:
 # --- the sandbox pool -------------------------------------------------------------------
 
 
+#: The environment variables the zygote (and so every child) gets; nothing else of the
+#: grader's environment, which may hold a course secret, reaches student code.
+ZYGOTE_ENVIRONMENT = ("PATH", "HOME", "LANG", "LC_ALL", "LC_CTYPE", "TZ", "MPLCONFIGDIR")
+ISOLATED = "allow-list-view"
+
+
+class NotIsolated(RuntimeError):
+    """Raised when the sandbox cannot isolate student code and staff did not accept that."""
+
+
 class SandboxPool:
     """The warm zygote process, and the children it forks for us."""
 
     def __init__(self) -> None:
-        env = dict(os.environ)
+        env = {name: os.environ[name] for name in ZYGOTE_ENVIRONMENT if name in os.environ}
         env.update(
             PYTHONPATH=str(REPO_ROOT),
             OPENBLAS_NUM_THREADS="1",
@@ -237,12 +249,13 @@ class SandboxPool:
         self.reader = LineReader(self.process.stdout.fileno())
         self.ready = False
 
-    def submit(self, job: dict) -> None:
+    def submit(self, control: dict) -> None:
+        """Ask for a child: ``control`` says where its job and results files are, no more."""
         if not self.ready:  # the zygote warms up while the first submissions are prepared
             if not self.reader.lines(timeout=300):
                 raise RuntimeError("the sandbox zygote did not start (see its stderr above)")
             self.ready = True
-        self.process.stdin.write(json.dumps(job) + "\n")
+        self.process.stdin.write(json.dumps(control) + "\n")
         self.process.stdin.flush()
 
     def events(self, timeout: float) -> list[dict]:
@@ -518,8 +531,13 @@ def grade(
     force: bool = False,
     limits: Limits = Limits(),
     feedback: bool = True,
+    unisolated_ok: bool = False,
 ) -> dict[str, dict[str, dict]]:
-    """Grade every submission of ``assignments``; return each submission's grade record."""
+    """Grade every submission of ``assignments``; return each submission's grade record.
+
+    Raises :class:`NotIsolated` when the sandbox cannot isolate student code on this
+    machine (see :mod:`gradertests.isolation`), unless ``unisolated_ok``.
+    """
     course = Course(course_root)
     bin_dir = str(Path(sys.executable).parent)  # nbgrader's gradebook calls `alembic`
     os.environ["PATH"] = bin_dir + os.pathsep + os.environ.get("PATH", "")
@@ -551,7 +569,15 @@ def grade(
     progress = Progress(len(pending))
     with tempfile.TemporaryDirectory(prefix="graspkit-grade-") as scratch:
         graded = _run_all(
-            course, pending, prepare, jobs, limits, Path(scratch), recorders, progress
+            course,
+            pending,
+            prepare,
+            jobs,
+            limits,
+            Path(scratch),
+            recorders,
+            progress,
+            unisolated_ok,
         )
     for assignment in assignments:
         for student in _submissions(course, assignment):
@@ -644,37 +670,78 @@ def _generate_feedback(course: Course, config, assignment: str, students: list[s
         pool.map(_feedback_for, work)
 
 
-def _hidden_paths(course: Course) -> tuple[list[str], list[str]]:
-    """What a child must not see: the grader, the solutions, the other students, the gradebook."""
-    roots = [REPO_ROOT / "gradertests", REPO_ROOT / "solutions", course.root / "solutions"]
-    roots += [course.root / d for d in ("submitted", "autograded", "feedback", "reports")]
-    paths = [str(p.resolve()) for p in roots if p.exists()]
-    files = [
-        str(p.resolve())
-        for p in (course.root / "gradebook.db", course.root / "grades.csv")
-        if p.exists()
-    ]
-    return paths + files, [str(REPO_ROOT.resolve()), str(course.root.resolve())]
+def _view(course: Course, limits: Limits) -> tuple[dict, list[str]]:
+    """What a child may see (an allow-list), and the folders to drop from its ``sys.path``.
+
+    Visible: the system folders, the Python installation and the venv (their standard
+    library and site-packages), and the ``graspkit`` package itself; not the folders
+    that happen to be on ``sys.path`` (the current folder, say). The kit's repository
+    (its ``.git``, ``dist/``, ``build/``, ``gradertests/``, ``solutions/``) and the
+    course (``submitted/``, ``autograded/``, the gradebook) are not, and are covered
+    by empty mounts should a visible folder contain them.
+    """
+    import site
+    import sysconfig
+
+    import graspkit
+    from gradertests.isolation import SYSTEM_FOLDERS, View
+
+    private = [REPO_ROOT.resolve(), course.root.resolve()]
+    paths = [sys.prefix, sys.base_prefix, *site.getsitepackages()]
+    paths += [sysconfig.get_paths()[k] for k in ("stdlib", "platstdlib", "purelib", "platlib")]
+    if site.ENABLE_USER_SITE:
+        paths.append(site.getusersitepackages())
+    stack = [Path(p).resolve() for p in paths if os.path.isdir(p)]
+    stack.append(Path(graspkit.__file__).parent.resolve())
+    visible = [Path(p) for p in SYSTEM_FOLDERS if os.path.lexists(p)] + stack
+    view = View(
+        visible=[str(p) for p in _outermost(visible)],
+        covered=[str(p) for p in private],
+        tmp_mb=4 * limits.file_mb,
+        shm_mb=limits.file_mb,
+        processes=limits.processes,
+    )
+    return asdict(view), [str(p) for p in private]
+
+
+def _outermost(paths: list[Path]) -> list[Path]:
+    """The paths not already visible through another one (on the same file system)."""
+    kept: list[Path] = []
+    for path in sorted(set(paths), key=lambda p: len(p.parts)):
+        device = path.lstat().st_dev
+        if not any(k in path.parents and k.lstat().st_dev == device for k in kept):
+            kept.append(path)
+    return kept
 
 
 def _run_all(
-    course, todo: deque, prepare, jobs: int, limits: Limits, scratch: Path, recorders, progress
+    course,
+    todo: deque,
+    prepare,
+    jobs: int,
+    limits: Limits,
+    scratch: Path,
+    recorders,
+    progress,
+    unisolated_ok: bool = False,
 ) -> list[Job]:
     """Prepare, run and record every pending submission, ``jobs`` at a time.
 
     ``todo`` holds ``(assignment, student)`` pairs still to prepare (preparing is done
     here, while the children of earlier ones run) and jobs to run again after a crash.
-    Returns the jobs recorded.
+    Each submission has one wall-clock budget, ``limits.notebook_seconds``, for all its
+    attempts together, kept here, outside the child. Returns the jobs recorded.
     """
     graded: list[Job] = []
     if not todo:
         return graded
     pool = SandboxPool()
-    hide, hide_roots = _hidden_paths(course)
+    view, hide_roots = _view(course, limits)
+    base = {"limits": asdict(limits), "view": view, "hide_roots": hide_roots}
     running: dict[str, _Attempt] = {}
-    by_pid: dict[int, str] = {}
     counter = 0
     try:
+        _check_isolation(_probe(pool, scratch, base), unisolated_ok)
         while todo or running:
             while todo and len(running) < jobs:
                 job = todo.popleft()
@@ -684,84 +751,151 @@ def _run_all(
                         progress.step()
                         continue
                 counter += 1
-                attempt_id = f"{counter:05d}-{job.student}"
-                workdir = _private_workdir(scratch)
+                attempt_id = f"{counter:05d}"
+                spec = {**base, "cells": _job_cells(job), "skip": sorted(job.skip)}
                 submitted = course.path("submitted", job.assignment, job.student)
-                shutil.copy(submitted, workdir / submitted.name)
-                results = scratch / f"{attempt_id}.jsonl"
-                results.touch(mode=0o600)
-                pool.submit(
-                    {
-                        "id": attempt_id,
-                        "cells": _job_cells(job),
-                        "skip": sorted(job.skip),
-                        "limits": asdict(limits),
-                        "workdir": str(workdir),
-                        "results": str(results),
-                        "hide": hide,
-                        "hide_roots": hide_roots,
-                    }
-                )
+                control = _write_job(scratch, spec, submitted)
+                pool.submit({"id": attempt_id, **control})
                 job.results = {}
-                running[attempt_id] = _Attempt(job, results, time.monotonic())
+                if job.deadline is None:
+                    job.deadline = time.monotonic() + limits.notebook_seconds
+                running[attempt_id] = _Attempt(job, Path(control["results"]), time.monotonic())
             for event in pool.events(timeout=0.05):
                 attempt = running.get(event.get("id"))
                 if attempt is None:
                     continue
                 if event["event"] == "started":
                     attempt.pid = event["pid"]
-                    by_pid[event["pid"]] = event["id"]
-                elif event["event"] == "exited":
+                elif event["event"] in {"exited", "refused"}:
                     del running[event["id"]]
                     attempt.job.cpu_seconds += event.get("cpu_seconds", 0.0)
                     finished = _absorb(attempt, _read_events(attempt))
-                    if _retry(attempt, finished):
+                    _clean(attempt.results)
+                    if _retry(attempt, finished, refused=event["event"] == "refused"):
                         todo.appendleft(attempt.job)
                     else:
                         _record(course, attempt.job, recorders)
                         graded.append(attempt.job)
                         progress.step()
-            now = time.monotonic()
-            for attempt in running.values():
-                _absorb(attempt, _read_events(attempt))
-                over_notebook = now - attempt.started > limits.notebook_seconds
-                over_cell = (
-                    attempt.cell is not None
-                    and now - attempt.cell_started > limits.cell_seconds + 10
-                )
-                if attempt.pid and (over_notebook or over_cell):
-                    attempt.job.stopped = "the notebook ran past its time limit"
-                    if over_cell:
-                        reason = "the cell ran past the time limit"
-                        attempt.job.skip[attempt.cell] = ("time", reason)
-                    _kill(attempt.pid)
+            _watch(running, limits)
     finally:
         pool.close()
     return graded
 
 
+def _write_job(scratch: Path, spec: dict, submission: Path | None) -> dict[str, str]:
+    """Write a child's job beside a folder of its own; return where its files are.
+
+    The folder (a random name, mode 0700, in the run's own scratch folder) holds a copy
+    of the submission; the job (``spec`` and where the folder is) and the results file
+    lie beside it. The child reads the job itself, so the zygote, which forks every
+    child, never holds a student's code or data.
+    """
+    folder = _private_workdir(scratch)
+    files = []
+    if submission is not None:
+        shutil.copy(submission, folder / submission.name)
+        files.append(submission.name)
+    results = scratch / f"{folder.name}.jsonl"
+    results.touch(mode=0o600)
+    job_file = scratch / f"{folder.name}.json"
+    job_file.touch(mode=0o600)
+    job_file.write_text(json.dumps({**spec, "folder": str(folder), "files": files}))
+    return {"job": str(job_file), "results": str(results)}
+
+
+def _probe(pool: SandboxPool, scratch: Path, base: dict) -> list[str]:
+    """The protections a child gets on this machine: run one with no cells and ask it."""
+    control = _write_job(scratch, {**base, "cells": [], "skip": []}, None)
+    pool.submit({"id": "probe", **control})
+    results = Path(control["results"])
+    while not any(e.get("event") == "exited" for e in pool.events(timeout=1.0)):
+        pass
+    events = [json.loads(line) for line in results.read_text().splitlines() if line]
+    _clean(results)
+    ready = [e for e in events if e.get("event") == "ready"]
+    return ready[0]["protections"] if ready else []
+
+
+def _check_isolation(protections: list[str], unisolated_ok: bool) -> None:
+    """Say which protections are in force; refuse to grade without isolation unless told."""
+    from gradertests.isolation import PROTECTIONS
+
+    print("make grade: student code runs with these protections:", file=sys.stderr)
+    for name in protections:
+        print(f"  {name}: {PROTECTIONS.get(name, name)}", file=sys.stderr)
+    if ISOLATED in protections:
+        return
+    message = (
+        "\n!!! make grade: THE SANDBOX CANNOT ISOLATE STUDENT CODE ON THIS MACHINE !!!\n"
+        "No private namespaces (run as root, or allow unprivileged user namespaces:\n"
+        "sysctl kernel.unprivileged_userns_clone=1 / user.max_user_namespaces > 0).\n"
+        "Student code could then read the solutions, the other submissions and the\n"
+        "gradebook, and change grades. Pass --allow-unisolated to grade anyway.\n"
+    )
+    if not unisolated_ok:
+        raise NotIsolated(message)
+    print(
+        message.replace("Pass --allow-unisolated to grade anyway.", "Grading anyway."),
+        file=sys.stderr,
+    )
+
+
+def _watch(running: dict[str, _Attempt], limits: Limits) -> None:
+    """Stop the children past their cell's limit or their submission's budget."""
+    now = time.monotonic()
+    for attempt in running.values():
+        _absorb(attempt, _read_events(attempt))
+        over_budget = now > attempt.job.deadline
+        over_cell = (
+            attempt.cell is not None and now - attempt.cell_started > limits.cell_seconds + 10
+        )
+        if attempt.pid and (over_budget or over_cell):
+            attempt.job.stopped = "the notebook ran past its time limit"
+            if over_cell and not over_budget:
+                reason = "the cell ran past the time limit"
+                attempt.job.skip[attempt.cell] = ("time", reason)
+            _kill(attempt.pid)
+
+
+def _clean(results: Path) -> None:
+    """Remove a finished child's folder, job and results files."""
+    shutil.rmtree(results.with_suffix(""), ignore_errors=True)
+    for path in (results.with_suffix(".json"), results):
+        path.unlink(missing_ok=True)
+
+
 def _private_workdir(scratch: Path) -> Path:
-    """A working directory with a random name (the child hides the folder around it)."""
+    """A folder with a random name, mode 0700, for one child (it builds its view on it)."""
     workdir = scratch / secrets.token_hex(16)
     workdir.mkdir(mode=0o700)
     return workdir
 
 
-def _retry(attempt: _Attempt, finished: bool) -> bool:
-    """After a child died in a cell, run the notebook again without that cell."""
+def _retry(attempt: _Attempt, finished: bool, refused: bool = False) -> bool:
+    """After a child died in a cell, run the notebook again without that cell.
+
+    Never past the submission's wall-clock budget, and at most :data:`MAX_RESTARTS`
+    times; a child the zygote could not fork (``refused``) is tried again likewise.
+    """
     job = attempt.job
-    if finished or attempt.cell is None:
+    if finished or (attempt.cell is None and not refused):
         return False
-    if attempt.cell not in job.skip:
+    if attempt.cell is not None and attempt.cell not in job.skip:
         job.skip[attempt.cell] = (
             "crash",
             "the kernel died while running this cell (a crash, os._exit or similar)",
         )
+    if time.monotonic() >= job.deadline:
+        job.stopped = "the notebook ran past its time limit"
+        return False
     if job.restarts >= MAX_RESTARTS:
         job.stopped = job.stopped or "the kernel died too many times"
         return False
     job.restarts += 1
     job.stopped = None
+    if refused:
+        time.sleep(0.5)  # the machine is out of processes for a moment
     return True
 
 
@@ -781,13 +915,36 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cell-timeout", type=float, default=Limits.cell_seconds)
     parser.add_argument("--notebook-timeout", type=float, default=Limits.notebook_seconds)
     parser.add_argument("--memory-mb", type=int, default=Limits.memory_mb)
+    parser.add_argument(
+        "--processes",
+        type=int,
+        default=Limits.processes,
+        help="processes and threads a notebook may run at once",
+    )
+    parser.add_argument(
+        "--allow-unisolated",
+        action="store_true",
+        help="grade even where student code cannot be isolated (it then sees what you see)",
+    )
     args = parser.parse_args(argv)
     limits = Limits(
         cell_seconds=args.cell_timeout,
         notebook_seconds=args.notebook_timeout,
         memory_mb=args.memory_mb,
+        processes=args.processes,
     )
-    records = grade(args.course, args.assignments or None, args.jobs, args.force, limits)
+    try:
+        records = grade(
+            args.course,
+            args.assignments or None,
+            args.jobs,
+            args.force,
+            limits,
+            unisolated_ok=args.allow_unisolated,
+        )
+    except NotIsolated as refusal:
+        print(refusal, file=sys.stderr)
+        return 2
     for assignment, per_student in records.items():
         print(f"{assignment}: {len(per_student)} graded; report: reports/{assignment}.html")
     print(f"grades: {Path(args.course) / 'grades.csv'}")

@@ -2,15 +2,19 @@
 
 ``python -m gradertests.sandbox`` starts the *zygote*: it imports the heavy stack once
 (numpy, scipy, sympy, cvxpy, matplotlib, IPython, graspkit) and then waits for jobs
-on stdin, one JSON line each. For every job it forks a child that:
+on stdin, one JSON line each. A line says only where the job is (a file in the
+child's own folder), never what it holds: the child reads its job after the fork, so
+no student's code or data ever enters the zygote's memory, and so none can be found in
+a later child's. For every job it forks a child that:
 
-1. cuts itself off: a new session, no inherited stdin/stdout, resource limits
-   (address space, file size), and, when run as root, its own PID namespace (it cannot
-   signal the grader) and a private mount namespace in which the grader's folders are
-   hidden and every file system is read-only, then gives up every capability;
-2. runs the notebook's code cells in an in-process IPython shell, in a scratch working
-   directory that holds the submission alone, with a time limit per cell and an
-   output limit per cell and per notebook;
+1. cuts itself off (:mod:`gradertests.isolation`): a new session, no inherited files
+   but its results file, its own namespaces and an allow-listed view of the file
+   system (the Python stack and its own submission, nothing of the course), an
+   unprivileged identity, a process limit, no capabilities, and resource limits
+   (address space, file size);
+2. runs the notebook's code cells in an in-process IPython shell, in a private,
+   size-limited working folder that holds the submission alone, with a time limit per
+   cell and an output limit per cell and per notebook;
 3. for a hidden test cell runs no test code at all: it calls the student's function
    on the cases it was sent (plain data, no expected values) and writes what came out;
 4. writes one JSON line per event to the job's results file.
@@ -23,7 +27,6 @@ grading process (:mod:`gradertests.grade`) from the plain results.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import io
 import json
 import os
@@ -38,9 +41,6 @@ import traceback
 from pathlib import Path
 
 __all__ = ["CellTimeout", "OutputLimit", "run_job", "main"]
-
-_CLONE_NEWNS, _MS_REC, _MS_PRIVATE, _MS_BIND, _MS_RDONLY = 0x20000, 16384, 1 << 18, 4096, 1
-_CLONE_NEWPID, _MS_NOSUID, _MS_NODEV, _MS_NOEXEC, _PR_SET_PDEATHSIG = 0x20000000, 2, 4, 8, 1
 
 
 class LineReader:
@@ -131,146 +131,43 @@ def _draw_once() -> None:
 # --- the child: isolation -------------------------------------------------------------
 
 
-def _libc() -> ctypes.CDLL:
-    return ctypes.CDLL(None, use_errno=True)
+def _isolate(job: dict, results_fd: int) -> list[str]:
+    """Apply the limits and protections (:mod:`gradertests.isolation`); return those in force."""
+    from gradertests.isolation import View, isolate
 
-
-def _enter_pid_namespace() -> bool:
-    """Become process 1 of a new PID namespace; the process that forks it only waits.
-
-    In its own PID namespace the child cannot name, so cannot signal, the grader, the
-    zygote or the other children, and whatever it starts ends when it ends. Its parent
-    stays behind in the zygote's namespace and exits with its status; if the parent is
-    killed (the grader's time limit), the kernel kills the child too.
-    """
-    if _libc().unshare(_CLONE_NEWPID) != 0:
-        return False
-    pid = os.fork()
-    if pid == 0:
-        _libc().prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        return True
-    _, status = os.waitpid(pid, 0)
-    code = os.waitstatus_to_exitcode(status)
-    os._exit(code if code >= 0 else 128 - code)
-
-
-def _mount_own_proc() -> None:
-    """A /proc of the child's own PID namespace: the grader's processes are not listed.
-
-    Best effort: where it fails the host's /proc stays, and the processes listed there
-    still cannot be signalled from the child's namespace.
-    """
-    flags = _MS_NOSUID | _MS_NODEV | _MS_NOEXEC
-    _libc().mount(b"proc", b"/proc", b"proc", flags, None)
-
-
-def _hide_paths(paths: list[str]) -> bool:
-    """In a new mount namespace, cover each path with an empty, unreadable mount."""
-    libc = _libc()
-    if libc.unshare(_CLONE_NEWNS) != 0:
-        return False
-    if libc.mount(None, b"/", None, _MS_REC | _MS_PRIVATE, None) != 0:
-        return False
-    for path in paths:
-        target = os.fsencode(path)
-        if os.path.isdir(path):
-            ok = libc.mount(b"none", target, b"tmpfs", 0, b"size=64k,mode=000") == 0
-        elif os.path.exists(path):
-            ok = libc.mount(b"/dev/null", target, None, _MS_BIND, None) == 0
-        else:
-            continue
-        if not ok:
-            return False
-    return True
-
-
-def _read_only_world(scratch: str, size_mb: int) -> bool:
-    """Remount every file system read-only in this namespace; give the child a fresh scratch.
-
-    Without it a child, still uid 0, could write into site-packages or the standard
-    library and so run code in the grading process later. ``scratch`` (the folder of
-    every child's working directory) is covered by a new, empty, writable tmpfs.
-    """
-    libc = _libc()
-    remount = 32 | _MS_BIND | _MS_RDONLY  # MS_REMOUNT | MS_BIND | MS_RDONLY
-    points = []
-    for line in Path("/proc/self/mountinfo").read_text().splitlines():
-        point = line.split()[4]
-        if not point.startswith(("/proc", "/sys", "/dev")):
-            points.append(point)
-    for point in points:
-        if libc.mount(None, os.fsencode(point), None, remount, None) != 0 and point == "/":
-            return False
-    size = f"size={4 * size_mb}m,mode=700".encode()
-    return libc.mount(b"none", os.fsencode(scratch), b"tmpfs", 0, size) == 0
-
-
-def _drop_capabilities() -> bool:
-    """Give up every capability (root stays uid 0 but cannot undo the mounts or exceed limits)."""
-    libc = _libc()
-    pr_set_no_new_privs, pr_capbset_drop = 38, 24
-    libc.prctl(pr_set_no_new_privs, 1, 0, 0, 0)
-    for capability in range(64):
-        libc.prctl(pr_capbset_drop, capability, 0, 0, 0)
-
-    class Header(ctypes.Structure):
-        _fields_ = [("version", ctypes.c_uint32), ("pid", ctypes.c_int)]
-
-    class Data(ctypes.Structure):
-        _fields_ = [(n, ctypes.c_uint32) for n in ("effective", "permitted", "inheritable")]
-
-    header, data = Header(0x20080522, 0), (Data * 2)()
-    return libc.capset(ctypes.byref(header), data) == 0
-
-
-def _isolate(job: dict) -> list[str]:
-    """Apply the limits and protections; return the names of those in force."""
-    active = []
     os.setsid()
     devnull = os.open(os.devnull, os.O_RDWR)
     for fd in (0, 1, 2):
         os.dup2(devnull, fd)
-    own_pids = os.geteuid() == 0 and _enter_pid_namespace()
+    os.closerange(3, results_fd)  # the zygote's pipes and files are not the child's
+    os.closerange(results_fd + 1, 1 << 16)
+    folder = job["folder"]
+    files = {name: Path(folder, name).read_bytes() for name in job["files"]}
+    for name in os.listdir(folder):
+        os.unlink(os.path.join(folder, name))  # the view is built on the emptied folder
     limits = job["limits"]
+    os.chdir(folder)  # without the view, a root-run child may not pass the folders above
+    active = isolate(folder, View(**job["view"]))
+    viewed = "allow-list-view" in active
+    workdir = "/tmp/submission" if viewed else "work"
+    os.makedirs(workdir, mode=0o700)
+    for name, content in files.items():
+        Path(workdir, name).write_bytes(content)
+    os.chdir(workdir)
+    # Relative without the view, so that temporary files resolve through the working folder.
+    tempfile.tempdir = "/tmp" if viewed else "."
+    os.environ.update(TMPDIR=tempfile.tempdir, HOME=os.getcwd())
     vm_kb = _vm_size_kb()
     address_space = (vm_kb + limits["memory_mb"] * 1024) * 1024
     resource.setrlimit(resource.RLIMIT_AS, (address_space, address_space))
     size = limits["file_mb"] * 1024 * 1024
     resource.setrlimit(resource.RLIMIT_FSIZE, (size, size))
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    active.append("limits")
-    if own_pids:
-        active.append("own-pids")
-    workdir = job["workdir"]
-    os.chdir(workdir)
-    if os.geteuid() == 0:
-        files = {name: Path(workdir, name).read_bytes() for name in os.listdir(workdir)}
-        scratch = os.path.dirname(workdir)
-        if _hide_paths(job["hide"]):
-            active.append("hidden-paths")
-            if own_pids:
-                _mount_own_proc()
-            if _read_only_world(scratch, job["limits"]["file_mb"]):
-                active.append("read-only")
-                workdir = os.path.join(scratch, "submission")
-                os.makedirs(workdir)
-                for name, content in files.items():
-                    Path(workdir, name).write_bytes(content)
-                os.chdir(workdir)
-                # Relative, so that temporary files resolve through the working directory
-                # even where a folder above it is closed to the child (Gradescope's lock).
-                tempfile.tempdir = "."
-                os.environ["TMPDIR"] = "."
-            else:
-                _hide_paths([scratch])  # the other children's folders, at least
-        if _drop_capabilities():
-            active.append("no-capabilities")
     for name in [m for m in sys.modules if m == "gradertests" or m.startswith("gradertests.")]:
         del sys.modules[name]
     sys.path[:] = [p for p in sys.path if p and os.path.realpath(p) not in job["hide_roots"]]
     os.environ.pop("PYTHONPATH", None)
-    os.environ["HOME"] = workdir
-    return active
+    return ["limits", *active]
 
 
 def _vm_size_kb() -> int:
@@ -417,19 +314,26 @@ def _evaluate_hidden(shell, cell: dict, run: _Run, evaluate, case_type, outcome_
     return {"outcomes": [outcome_wire(o) for o in outcomes]}
 
 
-def run_job(job: dict) -> None:
-    """The child's whole life: isolate, run every cell, report, exit (never returns)."""
-    results = open(job["results"], "a", buffering=1)  # opened before dropping privileges
+def run_job(control: dict) -> None:
+    """The child's whole life: read its job, isolate, run every cell, report, exit.
+
+    ``control`` names the job's file and its results file; the job itself (the
+    student's cells) is read here, in the child, so the zygote never holds it.
+    Never returns.
+    """
+    results = open(control["results"], "a", buffering=1)  # opened before dropping privileges
 
     def emit(event: dict) -> None:
         results.write(json.dumps(event) + "\n")
 
     try:
         from gradertests.harness import Case, evaluate, outcome_to_wire
+        from gradertests.isolation import REFUSED
         from gradertests.wire import decode
 
-        protections = _isolate(job)
-        emit({"event": "ready", "protections": protections})
+        job = json.loads(Path(control["job"]).read_text())
+        protections = _isolate(job, results.fileno())
+        emit({"event": "ready", "protections": protections, "refused": REFUSED})
         run = _Run(job["limits"])
         shell = _make_shell(run)
         sys.stdout, sys.stderr = _Capture(run, "stdout"), _Capture(run, "stderr")
@@ -480,6 +384,7 @@ def main() -> None:
     """Warm up, then fork a child per job line on stdin; report starts and exits on stdout."""
     warm_up()
     import gradertests.harness  # noqa: F401  (no answers: cases' inputs arrive as data)
+    import gradertests.isolation  # noqa: F401
     import gradertests.wire  # noqa: F401
 
     out = sys.stdout
@@ -489,12 +394,18 @@ def main() -> None:
     reader = LineReader(sys.stdin.fileno())
     while not reader.closed or children:
         for line in reader.lines(timeout=0.02):
-            job = json.loads(line)
-            pid = os.fork()
+            control = json.loads(line)  # where the job is, not the job: no student data here
+            try:
+                pid = os.fork()
+            except OSError as error:  # out of processes: the grader tries again later
+                event = {"event": "refused", "id": control["id"], "error": str(error)}
+                out.write(json.dumps(event) + "\n")
+                out.flush()
+                continue
             if pid == 0:
-                run_job(job)
-            children[pid] = job["id"]
-            out.write(json.dumps({"event": "started", "id": job["id"], "pid": pid}) + "\n")
+                run_job(control)
+            children[pid] = control["id"]
+            out.write(json.dumps({"event": "started", "id": control["id"], "pid": pid}) + "\n")
             out.flush()
         if reader.closed:
             time.sleep(0.02)
