@@ -674,8 +674,9 @@ def _view(course: Course, limits: Limits) -> tuple[dict, list[str]]:
     """What a child may see (an allow-list), and the folders to drop from its ``sys.path``.
 
     Visible: the system folders, the Python installation and the venv (their standard
-    library and site-packages), and the ``graspkit`` package itself; not the folders
-    that happen to be on ``sys.path`` (the current folder, say). The kit's repository
+    library and every site-packages folder on ``sys.path``), and the ``graspkit``
+    package itself; not the other folders that happen to be on ``sys.path`` (the
+    current folder, the kit's repository). The kit's repository
     (its ``.git``, ``dist/``, ``build/``, ``gradertests/``, ``solutions/``) and the
     course (``submitted/``, ``autograded/``, the gradebook) are not, and are covered
     by empty mounts should a visible folder contain them.
@@ -689,6 +690,7 @@ def _view(course: Course, limits: Limits) -> tuple[dict, list[str]]:
     private = [REPO_ROOT.resolve(), course.root.resolve()]
     paths = [sys.prefix, sys.base_prefix, *site.getsitepackages()]
     paths += [sysconfig.get_paths()[k] for k in ("stdlib", "platstdlib", "purelib", "platlib")]
+    paths += [p for p in sys.path if Path(p).name in ("site-packages", "dist-packages")]
     if site.ENABLE_USER_SITE:
         paths.append(site.getusersitepackages())
     stack = [Path(p).resolve() for p in paths if os.path.isdir(p)]
@@ -809,7 +811,7 @@ def _probe(pool: SandboxPool, scratch: Path, base: dict) -> list[str]:
     control = _write_job(scratch, {**base, "cells": [], "skip": []}, None)
     pool.submit({"id": "probe", **control})
     results = Path(control["results"])
-    while not any(e.get("event") == "exited" for e in pool.events(timeout=1.0)):
+    while not any(e.get("event") in {"exited", "refused"} for e in pool.events(timeout=1.0)):
         pass
     events = [json.loads(line) for line in results.read_text().splitlines() if line]
     _clean(results)

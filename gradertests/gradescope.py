@@ -45,15 +45,16 @@ submission (zero, with a reason). The exit status is 0 whenever ``results.json``
 describes the submission, 1 when the grader itself failed (``results.json`` then says
 so, with score 0).
 
-Student code runs as root in Gradescope's container, and Docker's default
-capabilities usually do not allow the private mount namespace in which
-:mod:`gradertests.sandbox` hides the grader's folders. So, when run as root, ``run``
-hands ``source/gradertests``, ``source/solutions``, the scratch course and
-``results/`` to the ``nobody`` user with mode 0700 while the notebook runs: the
-sandbox child, root without capabilities, is then "other" to them and can neither
-read the checks and solutions nor write a ``results.json`` of its own; the grading
-process keeps its capabilities and is not hindered. Everything is given back
-afterwards.
+Student code runs in the sandbox child of :mod:`gradertests.sandbox`. Where the
+container allows namespaces, the child has the same allow-listed view as under ``make
+grade``: the Python stack and its own submission, nothing else. Docker's default
+capabilities and seccomp profile usually refuse them; the child then still becomes an
+unprivileged uid of its own (Gradescope runs the autograder as root), and ``run`` hands
+``source/gradertests``, ``source/solutions``, the scratch course and ``results/`` to the
+``nobody`` user with mode 0700 while the notebook runs, so the child can neither read
+the checks and solutions nor write a ``results.json`` of its own; the grading process
+keeps its capabilities and is not hindered. Everything is given back afterwards. The
+protections in force are listed in ``extra_data`` and in the log.
 """
 
 from __future__ import annotations
@@ -545,7 +546,16 @@ def _grade_one(root: Path, identified: Identified, limits: Limits) -> tuple[dict
         with _locked(secrets) as locked:
             tempfile.tempdir = str(scratch)  # the sandbox's working folders go in there too
             try:
-                records = grade(course.root, [assignment], jobs=1, feedback=False, limits=limits)
+                # Gradescope's containers seldom allow namespaces: there the locked
+                # folders and the child's own uid stand in for the view (see above).
+                records = grade(
+                    course.root,
+                    [assignment],
+                    jobs=1,
+                    feedback=False,
+                    limits=limits,
+                    unisolated_ok=True,
+                )
             finally:
                 tempfile.tempdir = previous_tempdir
             record = records[assignment][STUDENT]

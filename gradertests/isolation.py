@@ -3,26 +3,28 @@
 A child of the sandbox zygote calls :func:`isolate` right after the fork. There are two
 routes to the same protections, chosen by who runs the grader:
 
-- **as root**: new mount, PID and IPC namespaces, made with root's own capabilities;
-  once its view is built the child becomes an unprivileged uid of its own
-  (:data:`CHILD_UID_BASE` plus its process id), which owns nothing on the machine and
-  is held to ``RLIMIT_NPROC`` (root is not);
+- **as root**: new mount, PID, IPC and network namespaces, made with root's own
+  capabilities; once its view is built the child becomes an unprivileged uid of its own
+  (:data:`CHILD_UID_BASE` plus its process id), which owns nothing on the machine and is
+  held to ``RLIMIT_NPROC`` (root is not);
 - **as an ordinary user**: the same namespaces inside a new *user namespace*
   (unprivileged user namespaces, on by default on most distributions): the child has
   capabilities over its own namespaces only, and the rest of the machine sees it as the
   user who runs the grader.
 
-Either way the child then lives in a *view* built from an allow-list: a new, read-only
-root holding bind mounts (read-only) of the system folders and of the Python stack the
-notebooks need (the interpreter, the venv, the ``graspkit`` package) and nothing else;
-a private ``/tmp`` (its working folder) and ``/dev/shm``, both small, size-limited
-tmpfs; a private ``/dev`` with the usual devices only; its own ``/proc`` (its own
-processes only) whose kernel settings are read-only; no ``/sys`` at all. The old root
-is detached, so no path leads back to the course, its history (``.git``), its build
-outputs or another run's scratch folder. Finally every capability is dropped and
-``no_new_privs`` is set. Where a step is refused by the kernel (a container without
-``CAP_SYS_ADMIN``, user namespaces switched off), the child keeps what it has and says
-so: :func:`isolate` returns the names of the protections in force (:data:`PROTECTIONS`).
+Either way it has its own network namespace with no interface up (no connection to
+anything, not even on the grading machine), and it lives in a *view* built from an
+allow-list: a new, read-only root holding bind mounts (read-only) of the system folders
+and of the Python stack the notebooks need (the interpreter, the venv, the ``graspkit``
+package) and nothing else; a private ``/tmp`` (its working folder) and ``/dev/shm``,
+both small, size-limited tmpfs; a private ``/dev`` with the usual devices only; its own
+``/proc`` (its own processes only) whose kernel settings are read-only; no ``/sys`` at
+all. The old root is detached, so no path leads back to the course, its history
+(``.git``), its build outputs or another run's scratch folder. Finally every capability
+is dropped and ``no_new_privs`` is set. Where a step is refused by the kernel (a
+container without ``CAP_SYS_ADMIN``, user namespaces switched off), the child keeps what
+it has and says so: :func:`isolate` returns the names of the protections in force
+(:data:`PROTECTIONS`).
 
 Python 3.11 has no wrapper for these calls (``os.unshare`` came in 3.12), so they go
 through libc with named constants, and every failure is an ``OSError`` with its errno.
@@ -40,7 +42,7 @@ from pathlib import Path
 
 __all__ = ["PROTECTIONS", "CHILD_UID_BASE", "REFUSED", "View", "isolate"]
 
-CLONE_NEWNS, CLONE_NEWIPC = 0x00020000, 0x08000000
+CLONE_NEWNS, CLONE_NEWIPC, CLONE_NEWNET = 0x00020000, 0x08000000, 0x40000000
 CLONE_NEWUSER, CLONE_NEWPID = 0x10000000, 0x20000000
 MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC = 1, 2, 4, 8
 MS_REMOUNT, MS_NOATIME, MS_NODIRATIME, MS_BIND = 32, 1024, 2048, 4096
@@ -69,6 +71,7 @@ READ_ONLY_PROC = ("sys", "sysrq-trigger", "irq", "bus", "fs")
 PROTECTIONS = {
     "limits": "time, memory, file-size and output limits",
     "own-pids": "its own PID namespace: it cannot see or signal other processes",
+    "no-network": "its own network namespace with no interface up: no network, no localhost",
     "user-namespace": "an unprivileged user namespace (the grader runs as an ordinary user)",
     "own-uid": "an unprivileged uid of its own (the grader runs as root)",
     "process-limit": "a limit on the number of processes and threads it may start",
@@ -138,17 +141,24 @@ def _prctl(option: int, value: int) -> None:
 # --- namespaces ------------------------------------------------------------------------------
 
 
+NAMESPACES = CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWIPC | CLONE_NEWNET
+
+
 def _enter_namespaces(as_root: bool) -> list[str]:
-    """New mount, PID and IPC namespaces (inside a new user namespace unless root)."""
+    """New mount, PID, IPC and network namespaces (inside a new user namespace unless root).
+
+    The new network namespace has no interface up, not even loopback: no connection to
+    the network or to a server on the grading machine (a Jupyter server, say).
+    """
     if as_root:
-        _unshare(CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWIPC)
-        return []
+        _unshare(NAMESPACES)
+        return ["no-network"]
     uid, gid = os.getuid(), os.getgid()
-    _unshare(CLONE_NEWUSER | CLONE_NEWNS | CLONE_NEWPID | CLONE_NEWIPC)
+    _unshare(CLONE_NEWUSER | NAMESPACES)
     Path("/proc/self/setgroups").write_text("deny")
     Path("/proc/self/uid_map").write_text(f"{uid} {uid} 1")
     Path("/proc/self/gid_map").write_text(f"{gid} {gid} 1")
-    return ["user-namespace"]
+    return ["user-namespace", "no-network"]
 
 
 def _become_process_one() -> None:
