@@ -17,7 +17,7 @@ import pytest
 
 from gradertests.course import REPO_ROOT, Course
 from gradertests.fixtures import class_of
-from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE
+from gradertests.fixtures.hostile import ALL_TESTS, ASSIGNMENT, BLOCKS_THE_ALARM, HOSTILE
 from gradertests.grade import RECORD, Limits, Progress, grade
 from gradertests.submissions import build_submission, graded_test_cells
 from gradertests.tests.conftest import assignment_params
@@ -168,6 +168,21 @@ def test_grading_again_changes_nothing(hostile_class):
     again = grade(course.root, [ASSIGNMENT], jobs=2, limits=LIMITS)[ASSIGNMENT]
     assert again == records
     assert course.scores(ASSIGNMENT) == scores
+
+
+@pytest.mark.xdist_group("budget")
+def test_one_wall_clock_budget_covers_every_restart(tmp_path):
+    # Each looping cell is stopped from outside after cell_seconds + 10 = 12 s and the
+    # notebook restarted without it: three such cells would take 36 s and 3 restarts.
+    # The submission's one 20 s budget ends it during the second attempt instead.
+    course = _course_with(tmp_path, ASSIGNMENT, [BLOCKS_THE_ALARM])
+    limits = Limits(cell_seconds=2, notebook_seconds=20, memory_mb=1024)
+    record = grade(course.root, [ASSIGNMENT], jobs=1, limits=limits, feedback=False)[ASSIGNMENT]
+    record = record[BLOCKS_THE_ALARM.student]
+    assert _lost(course.scores(ASSIGNMENT)[BLOCKS_THE_ALARM.student], ALL_TESTS) == ALL_TESTS
+    assert record["restarts"] == 1, record
+    assert "time" in record["limits"].values()
+    assert any("time limit" in reason for reason in record["reasons"].values())
 
 
 def _small_class(root):

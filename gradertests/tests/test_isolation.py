@@ -324,6 +324,7 @@ def _as_user(user: str, python: Path, home: Path, *args: str) -> subprocess.Comp
         "PYTHONPATH": str(REPO_ROOT),
         "MPLBACKEND": "Agg",
         "LANG": "C.UTF-8",
+        "JUPYTER_PATH": str(Path(sys.prefix) / "share" / "jupyter"),  # nbconvert's templates
     }
     command = ["runuser", "-u", user, "--", "env", "-i", *(f"{k}={v}" for k, v in env.items())]
     return subprocess.run(
@@ -403,6 +404,7 @@ def _without_user_namespaces(user: str, python: Path, home: Path, args: list[str
             os.dup2(out, 2)
             os.dup2(out, 1)
             env = {"PATH": f"{python.parent}:/usr/bin:/bin", "HOME": str(home)}
+            env["JUPYTER_PATH"] = str(Path(sys.prefix) / "share" / "jupyter")
             env |= {"PYTHONPATH": str(REPO_ROOT), "MPLBACKEND": "Agg"}
             os.execve(str(python), [str(python), *args], env)
         finally:
