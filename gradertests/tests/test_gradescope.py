@@ -301,7 +301,7 @@ def test_identify_by_name_or_by_cells(tmp_path):
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="only root can hand folders to nobody")
 def test_locked_folders_keep_root_without_capabilities_out(tmp_path):
-    from gradertests.sandbox import _drop_capabilities
+    from gradertests.isolation import _drop_capabilities
 
     secret = tmp_path / "secret"
     secret.mkdir()

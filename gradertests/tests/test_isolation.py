@@ -388,13 +388,16 @@ def _without_user_namespaces(user: str, python: Path, home: Path, args: list[str
     entry = pwd.getpwnam(user)
     uid, gid = entry.pw_uid, entry.pw_gid
     log = home / f"refusal-{secrets.token_hex(4)}.log"
-    ready, go = os.pipe()
+    unshared, told = os.pipe()  # child to parent: the namespace is made
+    ready, go = os.pipe()  # parent to child: its uid and gid maps are written
     pid = os.fork()
     if pid == 0:
         try:
             os.close(go)
+            os.close(unshared)
             if ctypes.CDLL(None, use_errno=True).unshare(CLONE_NEWUSER) != 0:
                 os._exit(100)
+            os.write(told, b"x")
             os.read(ready, 1)
             Path("/proc/sys/user/max_user_namespaces").write_text("0")
             os.setgroups([])
@@ -410,6 +413,8 @@ def _without_user_namespaces(user: str, python: Path, home: Path, args: list[str
         finally:
             os._exit(101)
     os.close(ready)
+    os.close(told)
+    os.read(unshared, 1)
     for name, ids in (("uid_map", (0, uid)), ("gid_map", (0, gid))):
         Path(f"/proc/{pid}/{name}").write_text("".join(f"{i} {i} 1\n" for i in ids))
     os.write(go, b"x")
