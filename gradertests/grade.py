@@ -924,6 +924,9 @@ def main(argv: list[str] | None = None) -> int:
         help="processes and threads a notebook may run at once",
     )
     parser.add_argument(
+        "--no-feedback", action="store_true", help="skip the feedback pages (grades only)"
+    )
+    parser.add_argument(
         "--allow-unisolated",
         action="store_true",
         help="grade even where student code cannot be isolated (it then sees what you see)",
@@ -942,6 +945,7 @@ def main(argv: list[str] | None = None) -> int:
             args.jobs,
             args.force,
             limits,
+            feedback=not args.no_feedback,
             unisolated_ok=args.allow_unisolated,
         )
     except NotIsolated as refusal:
