@@ -6,34 +6,38 @@ seed. The cases are seeded soft-finger grasps of the cube ``|x|, |y|, |z| <= 1``
 - ``min_norm_contact_forces`` is judged by properties of the returned forces: they
   balance the wrench (``G f = -w``), every contact's block lies in its pyramid (found by
   non-negative least squares), and ``|f|^2`` is no larger than an independent solve's
-  optimal value; where no forces exist, a ``ValueError``. Random cases are kept only when
-  they are well conditioned: a clear force-closure margin, forces of order one, and
-  cvxpy's default QP solver converging on them (so that no correct answer is failed for
-  a solver's iteration limit).
-- ``is_force_closure`` is judged only on grasps whose verdict is clear: a closure margin
-  of at least 1e-2 with full rank, a separating margin of at least 1e-2, or a grasp map
-  that is exactly rank-deficient.
+  optimal value (Clarabel, over the pyramid weights); where no forces exist, a
+  ``ValueError``. Random cases are kept when they are well conditioned (a clear
+  force-closure margin, forces of order one); no case is dropped because some solver
+  fails on it: the exercise names the solver to use (Clarabel), and
+  ``python -m gradertests.bench_contact_solvers`` measures the model answer on 10,000
+  random problems.
+- ``is_force_closure`` is judged only on grasps whose verdict is clear (see
+  :func:`~gradertests.reference.contact_forces.clear_closure`: the rank of the primitive
+  wrenches ``W``, a closure or a separation margin of at least 1e-2), among them
+  frictionless (``mu = 0``) and torsionless (``gamma = 0``) contacts, where ``rank G = 6``
+  does not mean ``rank W = 6``, and a grasp in force closure with the exact cones but not
+  with the pyramids (which an answer that ignores the pyramids gets wrong).
 - ``two_soft_finger_force_closure`` is judged on contact pairs whose angles between the
-  line and the normals are at least 0.02 rad away from ``atan(mu)``.
+  line and the normals are at least 0.02 rad away from ``atan(mu)``, against the
+  theorem's condition (which is what the function is asked to apply).
 """
 
 from __future__ import annotations
 
-import cvxpy as cp
 import numpy as np
 
 from gradertests.harness import Case, Check, Outcome, as_verdict, run
 from gradertests.reference.contact_forces import (
+    clear_closure,
     closure_margin,
     grasp_map,
     line_angles,
     min_norm_optimum,
     primitive_wrenches,
     pyramid_residual,
-    separation_margin,
     two_finger_closure,
 )
-from gradertests.reference.friction_cones import soft_finger_edges
 from graspkit.contacts import contact_frame, random_box_contact_frame, random_unit_vector
 from graspkit.problems import as_rng
 from graspkit.shapes import Box
@@ -50,7 +54,6 @@ CUBE = Box.cube(1.0)
 BALANCE_TOL = 1e-5
 PYRAMID_TOL = 1e-3
 OBJECTIVE_RTOL = 1e-3
-CLEAR_MARGIN = 1e-2
 ANGLE_MARGIN = 0.02
 _ATTEMPTS = 500
 
@@ -68,50 +71,15 @@ def _cone_parameters(rng) -> tuple[float, float, int]:
     return rng.uniform(0.35, 1.0), rng.uniform(0.05, 0.3), int(rng.choice([4, 5, 6, 8]))
 
 
-def _clear_closure(G: np.ndarray, mu: float, gamma: float, n: int) -> bool | None:
-    """True or False when the grasp is clearly (not) in force closure, None when unclear."""
-    W = primitive_wrenches(G, mu, gamma, n)
-    singular = np.linalg.svd(G, compute_uv=False)
-    if singular[-1] < 1e-10 * singular[0]:
-        return False  # rank-deficient: no force closure, whatever the cones
-    if singular[-1] >= 1e-3 * singular[0] and closure_margin(W) >= CLEAR_MARGIN:
-        return True
-    if separation_margin(W) >= CLEAR_MARGIN:
-        return False
-    return None
-
-
 # --- min_norm_contact_forces -------------------------------------------------------
 
 
 def _force_case(kind: str, G, w, mu, gamma, n) -> Case:
     optimum = min_norm_optimum(G, w, mu, gamma, n)
+    if optimum.status not in {"optimal", "infeasible"}:  # the reference never guesses
+        raise RuntimeError(f"the reference QP failed ({optimum.status}) on: {kind}")
     data = dict(G=G, w=w, mu=mu, gamma=gamma, n=n, status=optimum.status, value=optimum.value)
     return Case(kind, args=(G, w, mu, gamma, n), data=data)
-
-
-def _default_solver_converges(G, w, mu: float, gamma: float, n: int) -> bool:
-    """Whether cvxpy's default QP solver reaches 'optimal' on the two usual formulations.
-
-    Over ``(f, alpha)`` and over ``alpha`` alone. A case where it stops early (a rare
-    iteration limit of OSQP) would fail a correct answer that lets cvxpy choose, so such
-    cases are not used.
-    """
-    k = G.shape[1] // 4
-    edges = soft_finger_edges(mu, gamma, n)
-    f, alpha = cp.Variable(4 * k), cp.Variable((edges.shape[1], k))
-    coupled = [f[4 * i : 4 * i + 4] == edges @ alpha[:, i] for i in range(k)]
-    with_f = cp.Problem(cp.Minimize(cp.sum_squares(f)), [G @ f == -w, alpha >= 0, *coupled])
-    stacked = cp.hstack([edges @ alpha[:, i] for i in range(k)])
-    weights_only = cp.Problem(cp.Minimize(cp.sum_squares(stacked)), [G @ stacked == -w, alpha >= 0])
-    for problem in (with_f, weights_only):
-        try:
-            problem.solve()
-        except cp.error.SolverError:
-            return False
-        if problem.status != cp.OPTIMAL:
-            return False
-    return True
 
 
 def _benign_random_cases(rng, count: int) -> list[Case]:
@@ -127,8 +95,6 @@ def _benign_random_cases(rng, count: int) -> list[Case]:
         if optimum.status != "optimal" or np.sqrt(optimum.value) > 10 * np.linalg.norm(w):
             continue
         w = w * 2.0 / np.sqrt(optimum.value)
-        if not _default_solver_converges(G, w, mu, gamma, n):
-            continue
         kind = "a random three-finger force-closure grasp resisting a random wrench"
         cases.append(_force_case(kind, G, w, mu, gamma, n))
         if len(cases) == count:
@@ -141,7 +107,7 @@ def force_cases(seed: int) -> list[Case]:
     rng = as_rng(seed)
     mu, gamma = rng.uniform(0.4, 0.9), rng.uniform(0.05, 0.3)
     weight = rng.uniform(1.0, 3.0)
-    holding = grasp_map([_face_frame("+y"), _face_frame("-y")])
+    holding = grasp_map([_face_frame("-y"), _face_frame("+y")])
     across = grasp_map([_face_frame("+x", spin=rng.uniform(0, 6)), _face_frame("-x")])
     torque = np.r_[0.0, 0.0, 0.0, rng.uniform(0.2, 0.5), 0.0, 0.0]
     below = grasp_map([_face_frame("-z", uv) for uv in ((0.5, 0.0), (-0.4, 0.5), (0.0, -0.6))])
@@ -239,11 +205,50 @@ def check_min_norm_contact_forces(min_norm_contact_forces, seed: int) -> None:
 
 
 def _closure_case(kind: str, G, mu, gamma, n, expected: bool) -> Case:
+    if clear_closure(G, mu, gamma, n) is not expected:  # every hand-made case must be clear
+        raise RuntimeError(f"a force-closure case without a clear verdict: {kind}")
     return Case(kind, args=(G, mu, gamma, n), data={"expected": expected})
 
 
+def _pinwheel() -> np.ndarray:
+    """Six fingers, one per face, offset so that the normal forces' moments cancel.
+
+    Frictionless soft fingers there are in force closure (torsion supplies the missing
+    torque directions); frictionless point contacts (``gamma = 0`` too) are not.
+    """
+    contacts = [
+        ((1.0, -0.5, -0.5), (-1.0, 0.0, 0.0)),
+        ((-1.0, 0.5, 0.5), (1.0, 0.0, 0.0)),
+        ((-0.5, 1.0, -0.5), (0.0, -1.0, 0.0)),
+        ((0.5, -1.0, 0.5), (0.0, 1.0, 0.0)),
+        ((-0.5, -0.5, 1.0), (0.0, 0.0, -1.0)),
+        ((0.5, 0.5, -1.0), (0.0, 0.0, 1.0)),
+    ]
+    return grasp_map([contact_frame(point, normal) for point, normal in contacts])
+
+
+def _between_pyramid_and_cone(mu: float, n: int) -> np.ndarray:
+    """Two opposed fingers across the cube, the segment between the pyramids and the cones.
+
+    The second finger is offset so that the segment lies inside both round cones but
+    outside both n-edge pyramids (half way between two edges of each).
+    """
+    inner, outer = np.arctan(mu * np.cos(np.pi / n)), np.arctan(mu)
+    first = contact_frame([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0])  # tangent axes y, z
+    R, p = first
+    middle = np.pi / n  # half way between the edges at t = 0 and t = 2 pi / n
+    offset = (
+        2 * np.tan(0.5 * (inner + outer)) * (np.cos(middle) * R[:, 0] + np.sin(middle) * R[:, 1])
+    )
+    second = contact_frame([1.0, 0.0, 0.0] + offset, [-1.0, 0.0, 0.0])
+    R2 = second[0]
+    # turn the second frame so that its edges mirror the first one's about the segment
+    spin = np.arctan2(-offset @ R2[:, 1], -offset @ R2[:, 0]) - middle
+    return grasp_map([first, (R2 @ rotation_about("z", spin), second[1])])
+
+
 def closure_cases(seed: int) -> list[Case]:
-    """Clear force-closure verdicts: fixed grasps, exactly rank-deficient ones, random ones."""
+    """Clear force-closure verdicts: fixed grasps, degenerate cones, random grasps."""
     rng = as_rng(seed)
     mu, gamma, n = _cone_parameters(rng)
     plate = rng.uniform(-0.5, 0.5, 3) * np.array([1.0, 1.0, 0.0])
@@ -264,6 +269,10 @@ def closure_cases(seed: int) -> list[Case]:
         [_face_frame("-z", uv, rng.uniform(0, 6)) for uv in ((0.5, 0.0), (-0.4, 0.5), (0.0, -0.6))]
     )
     across = grasp_map([_face_frame("+x", spin=rng.uniform(0, 6)), _face_frame("-x")])
+    around = grasp_map(
+        [_face_frame(face, spin=rng.uniform(0, 6)) for face in ("+x", "-x", "+y", "-y")]
+    )
+    band_mu, band_n = rng.uniform(0.6, 1.0), int(rng.choice([4, 5, 6]))
     cases = [
         _closure_case("two fingers straight across the cube", across, mu, gamma, n, True),
         _closure_case("three fingers under the cube", below, mu, gamma, n, False),
@@ -275,13 +284,37 @@ def closure_cases(seed: int) -> list[Case]:
             "a rank-deficient grasp map (three fingers pressing at one point)",
             pinch3, mu, gamma, n, False,
         ),
+        _closure_case(
+            "two frictionless fingers (mu = 0) straight across the cube",
+            across, 0.0, gamma, n, False,
+        ),
+        _closure_case(
+            "two fingers without torsion (gamma = 0) straight across the cube",
+            across, mu, 0.0, n, False,
+        ),
+        _closure_case(
+            "four fingers without torsion (gamma = 0) around the cube",
+            around, mu, 0.0, n, True,
+        ),
+        _closure_case(
+            "six frictionless soft fingers (mu = 0), one per face in a pinwheel",
+            _pinwheel(), 0.0, gamma, n, True,
+        ),
+        _closure_case(
+            "six frictionless point contacts (mu = 0, gamma = 0), one per face in a pinwheel",
+            _pinwheel(), 0.0, 0.0, n, False,
+        ),
+        _closure_case(
+            "two fingers whose segment is inside the round cones but outside the pyramids",
+            _between_pyramid_and_cone(band_mu, band_n), band_mu, gamma, band_n, False,
+        ),
     ]  # fmt: skip
     wanted = {True: 3, False: 2}
     for _ in range(_ATTEMPTS):
         k = int(rng.integers(2, 5))
         G = _random_grasp(rng, k)
         mu, gamma, n = _cone_parameters(rng)
-        verdict = _clear_closure(G, mu, gamma, n)
+        verdict = clear_closure(G, mu, gamma, n)
         if verdict is None or wanted[verdict] == 0:
             continue
         wanted[verdict] -= 1

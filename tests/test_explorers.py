@@ -154,23 +154,40 @@ def test_grasp_explorer_places_the_contacts_from_the_sliders():
     assert np.isclose(np.linalg.det(R1), 1.0)
 
 
+def test_grasp_explorer_tilts_each_normal_about_its_own_axis():
+    grasp = Grasp()
+    explorer = grasp_explorer(grasp.grasp_map_of)
+    explorer.set(tilt1=30.0, axis1=0.0, tilt2=30.0, axis2=90.0)
+    (R1, _), (R2, _) = grasp.frames
+    half = np.sin(np.pi / 6), np.cos(np.pi / 6)
+    np.testing.assert_allclose(R1[:, 2], [0, half[1], half[0]], atol=1e-12)  # about x
+    np.testing.assert_allclose(R2[:, 2], [half[0], -half[1], 0], atol=1e-12)  # about z
+    for R, _ in grasp.frames:
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+        assert np.isclose(np.linalg.det(R), 1.0)
+    # skew: the two normals and the segment between the contacts span all of R^3
+    segment = grasp.frames[1][1] - grasp.frames[0][1]
+    assert abs(np.linalg.det(np.column_stack([R1[:, 2], R2[:, 2], segment]))) > 0.1
+    np.testing.assert_allclose(explorers.tilt_axis(45.0), [np.sqrt(0.5), 0, np.sqrt(0.5)])
+
+
 def test_grasp_explorer_updates_its_verdicts():
     grasp = Grasp()
     explorer = grasp_explorer(
         grasp.grasp_map_of, grasp.is_force_closure, grasp.two_finger_test, grasp.min_norm_forces
     )
     lines = explorer.message.splitlines()
-    assert lines[0] == "force closure by the LP test: yes"
-    assert lines[1] == "force closure by the two-finger theorem: yes"
+    assert lines[0] == "force closure by the LP test (pyramids): yes"
+    assert lines[1] == "the two-finger condition (sufficient): yes"
     assert lines[2].startswith("minimum-norm contact forces: |f| = ")
     assert "|G f + w| = " in lines[2]
     before = explorer.png
     explorer.controls["tilt1"].value = 40.0
-    assert explorer.message.splitlines()[1] == "force closure by the two-finger theorem: no"
+    assert explorer.message.splitlines()[1] == "the two-finger condition (sufficient): no"
     assert explorer.png != before
     explorer.controls["mu"].value = 0.1
     lines = explorer.message.splitlines()
-    assert lines[0] == "force closure by the LP test: no"
+    assert lines[0] == "force closure by the LP test (pyramids): no"
     assert lines[2] == (
         "min_norm_forces raised ValueError: no contact forces in the cones balance the "
         "wrench (infeasible)"
@@ -184,14 +201,14 @@ def test_grasp_explorer_survives_unwritten_and_misshapen_answers():
     )
     assert explorer.message.splitlines() == [
         "grasp_map_of raised NotImplementedError (write it in its exercise first)",
-        "force closure by the LP test: needs the grasp map",
+        "force closure by the LP test (pyramids): needs the grasp map",
         "two_finger_test raised NotImplementedError (write it in its exercise first)",
         "minimum-norm contact forces: need the grasp map",
     ]
     narrow = grasp_explorer(lambda frames: np.zeros((6, 4)), None, lambda f, mu: "yes")
     assert narrow.message.splitlines()[:3] == [
         "grasp_map_of returned shape (6, 4); expected 6 x 8",
-        "force closure by the LP test: needs the grasp map",
+        "force closure by the LP test (pyramids): needs the grasp map",
         "two_finger_test returned a str; expected True or False",
     ]
     absent = grasp_explorer(Grasp().grasp_map_of)
@@ -200,6 +217,20 @@ def test_grasp_explorer_survives_unwritten_and_misshapen_answers():
         "two_finger_test: not given",
         "min_norm_forces: not given",
     ]
+
+
+def test_grasp_explorer_passes_gamma_to_the_exact_test():
+    seen = []
+
+    def exact(G, mu, gamma):
+        seen.append((mu, gamma))
+        return gamma > 0.05
+
+    explorer = grasp_explorer(Grasp().grasp_map_of, exact_test=exact, gamma=0.1)
+    assert explorer.message.splitlines()[1] == "force closure by the exact cones: yes"
+    explorer.set(gamma=0.02, mu=0.7)
+    assert explorer.message.splitlines()[1] == "force closure by the exact cones: no"
+    assert seen == [(0.5, 0.1), (0.7, 0.02)]
 
 
 def test_failures_name_the_function_a_lambda_called():

@@ -3,9 +3,15 @@
 Soft-finger grasp maps written out from ``hat`` and ``R`` (independent of the 03
 reference), the primitive wrenches of the pyramids, the optimal value of the
 minimum-norm contact-force QP (solved over the pyramid weights, not over ``f``, so it is
-an independent formulation), pyramid membership by non-negative least squares, the two
-margins that say how clearly a grasp is or is not in force closure (both LPs solved with
-scipy's HiGHS, not cvxpy), and the two-soft-finger theorem with exact cones.
+an independent formulation, with Clarabel), pyramid membership by non-negative least
+squares, the two margins that say how clearly a grasp is or is not in force closure (both
+LPs solved with scipy's HiGHS, not cvxpy), the verdict they make clear (the rank of the
+primitive wrenches ``W``, not of ``G``, so frictionless and torsionless contacts are
+judged right), and the condition of the two-soft-finger theorem with exact cones.
+
+Solvers are named on purpose: Clarabel (an interior-point method that solves to 1e-8)
+for the QP, HiGHS (simplex) for the LPs; ``python -m gradertests.bench_contact_solvers``
+measures that they never fail on random problems.
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ __all__ = [
     "pyramid_residual",
     "closure_margin",
     "separation_margin",
+    "CLEAR_MARGIN",
+    "clear_closure",
     "line_angles",
     "two_finger_closure",
 ]
@@ -69,13 +77,25 @@ class ForceOptimum:
 def min_norm_optimum(G, w, mu: float, gamma: float, n: int) -> ForceOptimum:
     """Solve ``min |F_bar a|^2 s.t. G F_bar a = -w, a >= 0`` (the weights as the variables).
 
-    The weights need not be unique, but the optimal value and ``f = F_bar a`` are.
+    Feasibility is decided first, by an LP solved with HiGHS (simplex: an infeasible
+    problem is reported infeasible, never "inaccurate"); only a feasible problem goes to
+    Clarabel for the QP. The status is ``"optimal"`` or ``"infeasible"``; anything else
+    means the reference itself failed, which the bench counts. The weights need not be
+    unique, but the optimal value and ``f = F_bar a`` are.
     """
     G, w = np.asarray(G, dtype=float), np.asarray(w, dtype=float)
     k = G.shape[1] // 4
     F_bar = block_diag(*[soft_finger_edges(mu, gamma, n)] * k)
+    balance = G @ F_bar
+    phase_one = linprog(
+        np.zeros(F_bar.shape[1]), A_eq=balance, b_eq=-w, bounds=(0, None), method="highs"
+    )
+    if phase_one.status == 2:
+        return ForceOptimum(cp.INFEASIBLE, float("nan"), None)
+    if phase_one.status != 0:
+        return ForceOptimum(cp.SOLVER_ERROR, float("nan"), None)
     weights = cp.Variable(F_bar.shape[1], nonneg=True)
-    problem = cp.Problem(cp.Minimize(cp.sum_squares(F_bar @ weights)), [G @ F_bar @ weights == -w])
+    problem = cp.Problem(cp.Minimize(cp.sum_squares(F_bar @ weights)), [balance @ weights == -w])
     try:
         problem.solve(solver=cp.CLARABEL)  # named for its accuracy: this is the grader's solve
     except cp.error.SolverError:
@@ -129,6 +149,30 @@ def separation_margin(W: np.ndarray) -> float:
     return float(-result.fun) if result.status == 0 else float("nan")
 
 
+CLEAR_MARGIN = 1e-2
+"""A closure or separation margin at least this large makes a force-closure verdict clear."""
+
+
+def clear_closure(G: np.ndarray, mu: float, gamma: float, n: int) -> bool | None:
+    """True or False when the grasp is clearly (not) in force closure, None when unclear.
+
+    The primitive wrenches ``W = G blockdiag(F, ..., F)`` decide, not ``G``: with
+    ``mu = 0`` or ``gamma = 0`` a pyramid is flat (rank 2 or 3, not 4), so ``rank W`` can
+    be below 6 although ``rank G = 6``. Clear means: ``W`` exactly rank-deficient, or well
+    conditioned with a closure margin of at least :data:`CLEAR_MARGIN`, or a separation
+    margin of at least that.
+    """
+    W = primitive_wrenches(G, mu, gamma, n)
+    singular = np.linalg.svd(W, compute_uv=False)
+    if singular[-1] < 1e-10 * singular[0]:
+        return False  # the primitive wrenches miss a direction: no force closure
+    if singular[-1] >= 1e-3 * singular[0] and closure_margin(W) >= CLEAR_MARGIN:
+        return True
+    if separation_margin(W) >= CLEAR_MARGIN:
+        return False
+    return None
+
+
 def _angle(direction: np.ndarray, normal: np.ndarray) -> float:
     cosine = direction @ normal / (np.linalg.norm(direction) * np.linalg.norm(normal))
     return float(np.arccos(np.clip(cosine, -1.0, 1.0)))
@@ -141,5 +185,11 @@ def line_angles(p1, z1, p2, z2) -> tuple[float, float]:
 
 
 def two_finger_closure(p1, z1, p2, z2, mu: float) -> bool:
-    """MLS Theorem 5.7: the line between the contacts strictly inside both exact cones."""
+    """The condition of MLS Theorem 5.7: the segment strictly inside both exact cones.
+
+    Finger 1 pushes along ``p2 - p1``, finger 2 along ``p1 - p2``. The condition is
+    sufficient for force closure of two soft fingers (``gamma > 0``), and necessary when
+    the normals and the segment are coplanar; with skew normals torsion can close a
+    grasp it rejects. This is what ``two_soft_finger_force_closure`` is asked to apply.
+    """
     return all(angle < np.arctan(mu) for angle in line_angles(p1, z1, p2, z2))

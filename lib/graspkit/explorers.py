@@ -3,8 +3,9 @@
 What lives here: :class:`Explorer` (ipywidgets sliders, a status line and a figure that
 follows them), :func:`cone_explorer` (the exact friction cone against the pyramid that a
 given ``pyramid_edges`` spans, as mu, gamma and n change) and :func:`grasp_explorer` (a
-two-finger grasp of the cube whose contacts move on two opposite faces, judged by given
-force-closure tests, with given minimum-norm contact forces drawn inside their cones).
+two-finger grasp of the cube whose contacts move on two opposite faces and whose normals
+tilt about axes of the student's choice, judged by given force-closure tests, with given
+minimum-norm contact forces drawn inside their cones).
 
 What does not live here: edges, grasp maps, force-closure tests or contact forces. Each
 is a callable that the notebook passes in (the student's own) and that is called with the
@@ -54,7 +55,7 @@ from graspkit.shapes import Box
 from graspkit.spatial import rotation_about
 from graspkit.validation import as_float_array, as_vector
 
-__all__ = ["Explorer", "cone_explorer", "grasp_explorer", "GRAVITY"]
+__all__ = ["Explorer", "cone_explorer", "grasp_explorer", "tilt_axis", "GRAVITY"]
 
 GRAVITY = (0.0, 0.0, -1.0, 0.0, 0.0, 0.0)
 """The default external wrench: the cube's weight, 1 N straight down at its centre."""
@@ -379,14 +380,39 @@ def _draw_cone_at(ax: Axes3D, R: np.ndarray, p: np.ndarray, mu: float, height: f
     ax.plot_surface(*world, color="tab:blue", alpha=0.15, linewidth=0, label="friction cone")
 
 
+def tilt_axis(axis: float) -> np.ndarray:
+    """The unit axis in the plane of the y faces at ``axis`` degrees from x towards z.
+
+    Examples
+    --------
+    >>> tilt_axis(0.0), tilt_axis(90.0).round(12)
+    (array([1., 0., 0.]), array([0., 0., 1.]))
+    """
+    angle = np.radians(axis)
+    return np.array([np.cos(angle), 0.0, np.sin(angle)])
+
+
 def _contact_frames(
-    box: Box, x1: float, z1: float, tilt1: float, x2: float, z2: float, tilt2: float
+    box: Box,
+    x1: float,
+    z1: float,
+    tilt1: float,
+    axis1: float,
+    x2: float,
+    z2: float,
+    tilt2: float,
+    axis2: float,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The two contact frames: points on the faces -y and +y, normals tilted about x."""
+    """The two contact frames: points on the faces -y and +y, normals tilted.
+
+    Each normal is tilted by ``tilt`` degrees about :func:`tilt_axis` of ``axis``.
+    """
     frames = []
-    for face, x, z, tilt in ((_FACES[0], x1, z1, tilt1), (_FACES[1], x2, z2, tilt2)):
+    placements = ((_FACES[0], x1, z1, tilt1, axis1), (_FACES[1], x2, z2, tilt2, axis2))
+    for face, x, z, tilt, axis in placements:
         point = box.surface_point(face, (z, x))  # face coordinates (u, v) = (z, x) on y faces
-        normal = rotation_about("x", np.radians(tilt)) @ box.inward_normal(face)
+        normal = rotation_about(tilt_axis(axis), np.radians(tilt)) @ box.inward_normal(face)
+        # the x hint keeps the tangent axes turning smoothly with the sliders
         frames.append(contact_frame(point, normal, tangent_hint=[1.0, 0.0, 0.0]))
     return frames
 
@@ -409,34 +435,44 @@ def grasp_explorer(
     two_finger_test: Callable[[list[tuple[np.ndarray, np.ndarray]], float], bool] | None = None,
     min_norm_forces: Callable[[np.ndarray, np.ndarray, float, float], ArrayLike] | None = None,
     *,
+    exact_test: Callable[[np.ndarray, float, float], bool] | None = None,
     mu: float = 0.5,
-    gamma: float = 0.2,
+    gamma: float = 0.1,
     wrench: ArrayLike = GRAVITY,
 ) -> Explorer:
     """Explore a grasp of the cube of side 2 by two soft fingers on its faces -y and +y.
 
     Sliders move each contact on its face (``x1, z1`` on -y, ``x2, z2`` on +y), tilt
-    each contact normal about the object's x axis (``tilt1``, ``tilt2``, degrees; 0 is
-    the face's inward normal) and set ``mu``. For every setting the figure shows the
-    contact frames, their exact friction cones, the line between the contacts, the
-    external force, the verdicts of both force-closure tests and the minimum-norm
-    contact forces that balance ``wrench`` (``G f = -wrench``), drawn as arrows.
+    each contact normal by ``tilt1``, ``tilt2`` degrees (0 is the face's inward normal)
+    about an axis in the face at ``axis1``, ``axis2`` degrees from the object's x axis
+    towards its z axis (0: about x, 90: about z; see :func:`tilt_axis`), and set ``mu``
+    and ``gamma``. Tilting the two normals about different axes makes them skew to the
+    segment between the contacts, where the two-finger condition is sufficient but no
+    longer necessary. For every setting the figure shows the contact frames, their exact
+    friction cones, the line between the contacts, the external force, the verdicts of
+    the force-closure tests and the minimum-norm contact forces that balance ``wrench``
+    (``G f = -wrench``), drawn as arrows that start at the contacts and point along the
+    forces applied to the cube.
 
     Every callable is the notebook's own; the explorer only calls them:
 
     - ``grasp_map_of(frames)``: the 6 x 8 grasp map of the soft-finger contacts with
-      frames ``[(R_oc1, p_oc1), (R_oc2, p_oc2)]``;
-    - ``is_force_closure(G, mu, gamma)``: True or False;
-    - ``two_finger_test(frames, mu)``: True or False;
+      frames ``[(R_oc1, p_oc1), (R_oc2, p_oc2)]`` (built with ``contact_frame``);
+    - ``is_force_closure(G, mu, gamma)``: True or False (the LP with pyramids);
+    - ``two_finger_test(frames, mu)``: True or False (the two-finger condition);
     - ``min_norm_forces(G, wrench, mu, gamma)``: the 8 stacked contact forces
-      ``(f1, f2, f3, f4)`` of both contacts, in their contact frames.
+      ``(f1, f2, f3, f4)`` of both contacts, in their contact frames;
+    - ``exact_test(G, mu, gamma)``: True or False, force closure with the round cones.
 
     Parameters
     ----------
     grasp_map_of, is_force_closure, two_finger_test, min_norm_forces : callable
-        As above; all but ``grasp_map_of`` may be None (left out of the figure).
+        As above; all but ``grasp_map_of`` may be None (reported as not given).
+    exact_test : callable, optional
+        As above; when None its line is left out.
     mu, gamma : float, optional
-        The initial friction coefficient (a slider) and the torsion coefficient.
+        The initial friction coefficient and torsion coefficient (a length, in units
+        of the cube's half-side), both sliders.
     wrench : array_like, shape (6,), optional
         The external wrench ``(f, tau)`` at the object's origin; the cube's weight of
         1 N by default.
@@ -457,14 +493,31 @@ def grasp_explorer(
     controls = {
         "x1": slider(0.0, -0.9, 0.9, 0.05, "C1 at x"),
         "z1": slider(0.0, -0.9, 0.9, 0.05, "C1 at z"),
-        "tilt1": slider(0.0, -60.0, 60.0, 5.0, "C1 tilt (deg)"),
+        "tilt1": slider(0.0, -60.0, 60.0, 1.0, "C1 tilt (deg)"),
+        "axis1": slider(0.0, 0.0, 180.0, 15.0, "C1 tilt axis (deg)"),
         "x2": slider(0.0, -0.9, 0.9, 0.05, "C2 at x"),
         "z2": slider(0.0, -0.9, 0.9, 0.05, "C2 at z"),
-        "tilt2": slider(0.0, -60.0, 60.0, 5.0, "C2 tilt (deg)"),
+        "tilt2": slider(0.0, -60.0, 60.0, 1.0, "C2 tilt (deg)"),
+        "axis2": slider(0.0, 0.0, 180.0, 15.0, "C2 tilt axis (deg)"),
         "mu": slider(mu, 0.05, 1.5, 0.05, "mu (friction)"),
+        "gamma": slider(gamma, 0.0, 0.3, 0.01, "gamma (torsion)"),
     }
 
-    def draw(figure: Figure, mu: float, **placement: float) -> list[str]:
+    def verdicts(G, frames, mu: float, gamma: float) -> list[str]:
+        lines = []
+        tests = [("is_force_closure", is_force_closure, "the LP test (pyramids)")]
+        if exact_test is not None:
+            tests.append(("exact_test", exact_test, "the exact cones"))
+        for name, test, label in tests:
+            verdict, problem = (None, f"force closure by {label}: needs the grasp map")
+            if G is not None:
+                verdict, problem = _call(name, test, (G, mu, gamma), _verdict)
+            lines.append(problem or f"force closure by {label}: {_yes_no(verdict)}")
+        two, problem = _call("two_finger_test", two_finger_test, (frames, mu), _verdict)
+        lines.append(problem or f"the two-finger condition (sufficient): {_yes_no(two)}")
+        return lines
+
+    def draw(figure: Figure, mu: float, gamma: float, **placement: float) -> list[str]:
         frames = _contact_frames(box, **placement)
         grid = figure.add_gridspec(1, 2, width_ratios=(1.5, 1.0))
         ax = figure.add_subplot(grid[0], projection="3d")
@@ -476,13 +529,7 @@ def grasp_explorer(
         (_, p1), (_, p2) = frames
         ax.plot(*np.column_stack([p1, p2]), "k--", linewidth=1, label="line between contacts")
         G, problem = _call("grasp_map_of", grasp_map_of, (frames,), _matrix_of((6, 8)))
-        lines = [problem] if problem else []
-        closure, problem = (None, "force closure by the LP test: needs the grasp map")
-        if G is not None:
-            closure, problem = _call("is_force_closure", is_force_closure, (G, mu, gamma), _verdict)
-        lines.append(problem or f"force closure by the LP test: {_yes_no(closure)}")
-        two, problem = _call("two_finger_test", two_finger_test, (frames, mu), _verdict)
-        lines.append(problem or f"force closure by the two-finger theorem: {_yes_no(two)}")
+        lines = ([problem] if problem else []) + verdicts(G, frames, mu, gamma)
         forces, problem = (None, "minimum-norm contact forces: need the grasp map")
         if G is not None:
             forces, problem = _call(
