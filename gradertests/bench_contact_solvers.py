@@ -178,25 +178,23 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also run the contact-force model with cvxpy's default solver (not counted)",
     )
+    parser.add_argument(
+        "--only", choices=["forces", "closure"], help="run one of the two benchmarks only"
+    )
     args = parser.parse_args(argv)
     model = answer_namespace(SOLUTION)
-    tallies = [
-        bench_forces(
-            model["min_norm_contact_forces"],
-            args.problems,
-            args.seed,
-            "min_norm_contact_forces (solution, Clarabel) and the reference",
-        ),
-        bench_closure(
-            model["is_force_closure"],
-            args.problems,
-            args.seed + 1,
-            "is_force_closure (solution, HiGHS) against the reference's clear verdicts",
-        ),
-    ]
-    for tally in tallies:
-        print(tally.line(), flush=True)
-    if args.compare_default:
+    tallies = []
+    if args.only in (None, "forces"):
+        name = "min_norm_contact_forces (solution, Clarabel) and the reference"
+        function = model["min_norm_contact_forces"]
+        tallies.append(bench_forces(function, args.problems, args.seed, name))
+        print(tallies[-1].line(), flush=True)
+    if args.only in (None, "closure"):
+        name = "is_force_closure (solution, HiGHS) against the reference's clear verdicts"
+        function = model["is_force_closure"]
+        tallies.append(bench_closure(function, args.problems, args.seed + 1, name))
+        print(tallies[-1].line(), flush=True)
+    if args.compare_default and args.only in (None, "forces"):
         default = answer_namespace(SOLUTION, _default_solver_answers())
         name = "for comparison: min_norm_contact_forces with cvxpy's default solver"
         tally = bench_forces(default["min_norm_contact_forces"], args.problems, args.seed, name)

@@ -265,3 +265,54 @@ def test_failures_of_a_partial_name_the_function_it_wraps():
     assert explorer.message.splitlines()[1] == (
         "two_soft_finger_force_closure raised ValueError: frames: expected two contacts"
     )
+
+
+def _exact_closure(G, mu, gamma):
+    """Force closure with the round cones: rank G = 6 and an SOCP margin t* > 0."""
+    import cvxpy as cp
+
+    k = G.shape[1] // 4
+    f, t = cp.Variable((4, k)), cp.Variable()
+    constraints = [G @ cp.vec(f, order="F") == 0, cp.sum(f[2]) <= 1]
+    for i in range(k):
+        constraints.append(cp.norm(f[:2, i]) <= mu * f[2, i] - t)
+        constraints.append(cp.abs(f[3, i]) <= gamma * f[2, i] - t)
+    cp.Problem(cp.Maximize(t), constraints).solve(solver=cp.CLARABEL)
+    return bool(np.linalg.matrix_rank(G) == 6 and t.value > 1e-7)
+
+
+def _soft_grasp_map(frames):
+    from graspkit.spatial import adjoint, inverse_transform, transform_from
+
+    basis = np.eye(6)[:, [0, 1, 2, 5]]
+    blocks = [adjoint(inverse_transform(transform_from(R, p))).T @ basis for R, p in frames]
+    return np.hstack(blocks)
+
+
+def _segment_condition(frames, mu):
+    (R1, p1), (R2, p2) = frames
+    line = (p2 - p1) / np.linalg.norm(p2 - p1)
+    angles = np.arccos(line @ R1[:, 2]), np.arccos(-line @ R2[:, 2])
+    return bool(max(angles) < np.arctan(mu))
+
+
+def test_skew_tilts_show_the_band_the_notebook_describes():
+    # 05 says: at 27 deg about x (C1) and about z (C2), mu = 0.5, gamma = 0.1, the
+    # condition says no and the exact cones yes; at 28 deg, or about one axis, both no.
+    explorer = grasp_explorer(
+        _soft_grasp_map, two_finger_test=_segment_condition, exact_test=_exact_closure
+    )
+    verdicts = {}
+    for tilt, axis2 in [(26.0, 90.0), (27.0, 90.0), (28.0, 90.0), (27.0, 0.0)]:
+        explorer.set(tilt1=tilt, axis1=0.0, tilt2=tilt, axis2=axis2)
+        verdicts[tilt, axis2] = explorer.message.splitlines()[1:3]
+    yes = "force closure by the exact cones: yes"
+    no = "force closure by the exact cones: no"
+    inside = "the two-finger condition (sufficient): yes"
+    outside = "the two-finger condition (sufficient): no"
+    assert verdicts[26.0, 90.0] == [yes, inside]
+    assert verdicts[27.0, 90.0] == [yes, outside]
+    assert verdicts[28.0, 90.0] == [no, outside]
+    assert verdicts[27.0, 0.0] == [no, outside]
+    explorer.set(gamma=0.2, tilt1=28.0, tilt2=28.0, axis2=90.0)
+    assert explorer.message.splitlines()[1:3] == [yes, outside]
