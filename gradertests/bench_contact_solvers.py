@@ -111,7 +111,13 @@ def closure_problem(rng: np.random.Generator):
     return G, mu, gamma, int(rng.choice(EDGE_COUNTS))
 
 
-def bench_forces(function: Callable, problems: int, seed: int, name: str) -> Tally:
+def _progress(tally: Tally, every: int, start: float) -> None:
+    if every and tally.problems % every == 0:
+        tally.seconds = time.perf_counter() - start
+        print(f"  so far: {tally.line()}", file=sys.stderr, flush=True)
+
+
+def bench_forces(function: Callable, problems: int, seed: int, name: str, every: int = 0) -> Tally:
     """Judge ``function`` (a ``min_norm_contact_forces``) on random feasible problems."""
     rng = np.random.default_rng(seed)
     tally = Tally(name)
@@ -130,11 +136,12 @@ def bench_forces(function: Callable, problems: int, seed: int, name: str) -> Tal
         reason = judge_forces(case, _call(function, case.args))
         if reason is not None:
             tally.failures[reason] += 1
+        _progress(tally, every, start)
     tally.seconds = time.perf_counter() - start
     return tally
 
 
-def bench_closure(function: Callable, problems: int, seed: int, name: str) -> Tally:
+def bench_closure(function: Callable, problems: int, seed: int, name: str, every: int = 0) -> Tally:
     """Judge ``function`` (an ``is_force_closure``) on random grasps."""
     rng = np.random.default_rng(seed)
     tally = Tally(name)
@@ -156,6 +163,7 @@ def bench_closure(function: Callable, problems: int, seed: int, name: str) -> Ta
             tally.failures["contradicted a clear verdict"] += 1
         else:
             tally.notes[f"clearly {'in' if expected else 'not in'} force closure"] += 1
+        _progress(tally, every, start)
     tally.seconds = time.perf_counter() - start
     return tally
 
@@ -179,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
         help="also run the contact-force model with cvxpy's default solver (not counted)",
     )
     parser.add_argument(
+        "--progress", type=int, default=0, help="print the counts so far every N problems"
+    )
+    parser.add_argument(
         "--only", choices=["forces", "closure"], help="run one of the two benchmarks only"
     )
     args = parser.parse_args(argv)
@@ -187,12 +198,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.only in (None, "forces"):
         name = "min_norm_contact_forces (solution, Clarabel) and the reference"
         function = model["min_norm_contact_forces"]
-        tallies.append(bench_forces(function, args.problems, args.seed, name))
+        tallies.append(bench_forces(function, args.problems, args.seed, name, args.progress))
         print(tallies[-1].line(), flush=True)
     if args.only in (None, "closure"):
         name = "is_force_closure (solution, HiGHS) against the reference's clear verdicts"
         function = model["is_force_closure"]
-        tallies.append(bench_closure(function, args.problems, args.seed + 1, name))
+        tallies.append(bench_closure(function, args.problems, args.seed + 1, name, args.progress))
         print(tallies[-1].line(), flush=True)
     if args.compare_default and args.only in (None, "forces"):
         default = answer_namespace(SOLUTION, _default_solver_answers())
