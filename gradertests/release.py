@@ -88,19 +88,26 @@ def _stamp(path: Path) -> None:
     path.write_text(json.dumps(notebook, sort_keys=True, indent=1, ensure_ascii=False) + "\n")
 
 
-def _committed(path: Path) -> dict | None:
-    """The notebook at ``path`` as git's HEAD holds it, or None."""
+def _committed(path: Path) -> bytes | None:
+    """The file at ``path`` as git's HEAD holds it, or None."""
     try:
         relative = path.resolve().relative_to(REPO_ROOT)
         shown = subprocess.run(
             ["git", "show", f"HEAD:{relative.as_posix()}"],
             cwd=REPO_ROOT,
             capture_output=True,
-            text=True,
             check=True,
         )
-        return json.loads(shown.stdout)
-    except (ValueError, OSError, subprocess.CalledProcessError, json.JSONDecodeError):
+        return shown.stdout
+    except (ValueError, OSError, subprocess.CalledProcessError):
+        return None
+
+
+def _committed_notebook(path: Path) -> dict | None:
+    """The notebook at ``path`` as git's HEAD holds it, or None."""
+    try:
+        return json.loads(_committed(path) or b"")
+    except (json.JSONDecodeError, UnicodeDecodeError):
         return None
 
 
@@ -120,7 +127,7 @@ def is_generated(path: Path) -> bool:
     stamp = notebook["metadata"].get(STAMP, {})
     if isinstance(stamp, dict) and "release" in stamp:
         return stamp["release"] == fingerprint(notebook)
-    return notebook == _committed(Path(path))
+    return notebook == _committed_notebook(Path(path))
 
 
 def _keep(path: Path, kept_root: Path, when: str) -> Path:
@@ -140,8 +147,10 @@ def _install(fresh: Path, destination: Path, released: Released, when: str) -> N
         if source.suffix == ".ipynb":
             _stamp(source)
         if target.exists():
-            same = target.read_bytes() == source.read_bytes()
-            ours = is_generated(target) if target.suffix == ".ipynb" else same
+            if target.suffix == ".ipynb":
+                ours = is_generated(target)
+            else:  # a copied file (conventions.md): the new copy, or the one committed
+                ours = target.read_bytes() in (source.read_bytes(), _committed(target))
             if not ours:
                 released.kept[target] = _keep(target, kept_root, when)
         target.parent.mkdir(parents=True, exist_ok=True)

@@ -117,6 +117,31 @@ def test_release_and_demo_keep_edits_and_no_target_touches_a_fetched_copy(clone)
     assert (fetched.read_bytes(), fetched.stat().st_mtime_ns) == before
 
 
+def test_a_changed_page_reaches_the_release_without_a_kept_copy(clone, tmp_path):
+    """A copied page that staff changed (docs/conventions.md) replaces the committed copy."""
+    repo = tmp_path / "repo"
+    shutil.copytree(clone, repo, symlinks=True, ignore=shutil.ignore_patterns("kept", "build"))
+    link = repo / "solutions" / ONE / "conventions.md"  # the clone holds a copy, not the link
+    link.unlink()
+    link.symlink_to("../../docs/conventions.md")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t.invalid"]
+    subprocess.run(["git", "init", "-q"], cwd=repo, check=True)
+    subprocess.run(["git", "add", "-A", "."], cwd=repo, check=True)
+    subprocess.run([*git, "commit", "-qm", "x"], cwd=repo, check=True)
+    docs = repo / "docs" / "conventions.md"
+    docs.write_text(docs.read_text() + "\nA line staff added.\n")
+    result = make(repo, "release", f"ID={ONE}")
+    assert result.returncode == 0, result.stderr
+    assert "KEPT:" not in result.stdout
+    assert (repo / "notebooks" / ONE / "conventions.md").read_text() == docs.read_text()
+    page = repo / "notebooks" / ONE / "conventions.md"
+    page.write_text("a student's own edit of the page")
+    result = make(repo, "release", f"ID={ONE}")
+    assert "KEPT:" in result.stdout
+    kept = list((repo / "kept" / ONE).glob("conventions-*.md"))
+    assert [p.read_text() for p in kept] == ["a student's own edit of the page"]
+
+
 def test_publish_refuses_an_edited_release_and_answers_of_open_assignments(clone):
     result = make(clone, "publish", "ID=05_contact_forces")
     assert result.returncode != 0
