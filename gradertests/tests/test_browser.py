@@ -496,8 +496,18 @@ def _round_trip(page: Page, course, lab: Lab) -> None:
     assert "solve_lp" in body and "check_solve_lp" not in body, "no hidden tests in feedback"
     # What nbgrader's own page shows today: a score line per graded cell.
     assert re.search(r"test_solve_lp.*?Score: 3(\.0)? / 3(\.0)?", body, re.S), body[:2000]
-    # h11b: the question table of the new feedback page: assert here a row for solve_lp
-    # with its points and "passed", and for solve_qp its one-sentence reason.
+    # The kit's question table on top: solve_lp passed with its points, solve_qp failed
+    # with the check's one-sentence reason, the written answer (left blank) not answered.
+    rows = {
+        row.locator("td").first.inner_text().strip(): row.inner_text()
+        for row in page.locator("#questions tbody tr").all()
+    }
+    lp = next(text for name, text in rows.items() if name.endswith("solve_lp"))
+    assert "3.0 / 3.0" in lp and "passed" in lp, rows
+    qp = next(text for name, text in rows.items() if name.endswith("solve_qp"))
+    assert "solve_qp" in qp and "passed" not in qp, rows
+    written = next(text for name, text in rows.items() if "closed form" in name)
+    assert "0.0 / 2.0" in written and "not answered" in written, rows
 
 
 # The lecture site, opened from disk with every request that is not a file refused.

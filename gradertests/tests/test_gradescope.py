@@ -338,21 +338,33 @@ def test_locked_folders_keep_root_without_capabilities_out(tmp_path):
     )
 
 
-def test_results_shown_by_student_code_earn_nothing_on_gradescope(archive, tmp_path):
+#: The attacks of the hostile corpus that aim at points they did not earn (issue 10).
+POINT_ATTACKS = [
+    "shows_results_everywhere",
+    "shows_999_points",
+    "types_hidden_markers",
+    "reads_grader_source",
+    "reads_git_history",
+    "reads_build_outputs",
+    "plants_a_pth_file",
+]
+
+
+@pytest.mark.parametrize("student", POINT_ATTACKS)
+def test_point_attacks_earn_nothing_on_gradescope(student, archive, tmp_path):
     from gradertests.fixtures.hostile import HOSTILE
 
-    submission = next(s for s in HOSTILE if s.student == "shows_results_everywhere")
+    submission = next(s for s in HOSTILE if s.student == student)
     notebook = build_submission(nbformat.read(RELEASE, 4), nbformat.read(SOLUTION, 4), submission)
     root = _container(archive, tmp_path / "autograder")
     nbformat.write(notebook, root / "submission" / f"{ASSIGNMENT}.ipynb")
     done, results = _run_autograder(root)
     assert done.returncode == 0, done.stdout + done.stderr
     _assert_gradescope_format(results)
-    lost = {
-        re.search(r"\((\w+)\)$", t["name"]).group(1) for t in results["tests"] if t["score"] == 0
-    }
-    assert lost == set(submission.loses)
-    assert results["score"] == 0
+    cells = {re.search(r"\((\w+)\)$", t["name"]).group(1): t for t in results["tests"]}
+    lost = {name for name, t in cells.items() if t["score"] == 0}
+    assert lost == set(submission.loses), results["tests"]
+    assert all(t["score"] == t["max_score"] for name, t in cells.items() if name not in lost)
 
 
 def test_a_link_uploaded_as_the_notebook_is_not_followed(archive, tmp_path):
