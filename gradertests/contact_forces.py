@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, as_verdict, run
+from gradertests.harness import Case, Check, Outcome, judge_known_verdict, run
 from gradertests.reference.contact_forces import (
     clear_closure,
     closure_margin,
@@ -325,19 +325,7 @@ def closure_cases(seed: int) -> list[Case]:
     raise RuntimeError("could not make enough clear random grasps")
 
 
-def judge_verdict(case: Case, outcome: Outcome) -> str | None:
-    """Judge a force-closure verdict (of either test) on a grasp whose verdict is clear."""
-    if outcome.raised:
-        return f"raised {outcome.describe_error()}"
-    verdict = as_verdict(outcome.value)
-    if verdict is None:
-        return f"should return True or False, got {type(outcome.value).__name__}"
-    if verdict != case.data["expected"]:
-        return "says force closure where there is none" if verdict else "misses force closure"
-    return None
-
-
-IS_FORCE_CLOSURE = Check("is_force_closure", closure_cases, judge_verdict)
+IS_FORCE_CLOSURE = Check("is_force_closure", closure_cases, judge_known_verdict)
 
 
 def check_is_force_closure(is_force_closure, seed: int) -> None:
@@ -406,7 +394,9 @@ def pair_cases(seed: int) -> list[Case]:
     return cases
 
 
-TWO_SOFT_FINGER_FORCE_CLOSURE = Check("two_soft_finger_force_closure", pair_cases, judge_verdict)
+TWO_SOFT_FINGER_FORCE_CLOSURE = Check(
+    "two_soft_finger_force_closure", pair_cases, judge_known_verdict
+)
 
 
 def check_two_soft_finger_force_closure(two_soft_finger_force_closure, seed: int) -> None:

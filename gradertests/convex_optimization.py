@@ -17,7 +17,7 @@ import inspect
 
 import numpy as np
 
-from gradertests.harness import Call, Case, Check, Outcome, bind, run
+from gradertests.harness import Call, Case, Check, Outcome, array_result, bind, run
 from gradertests.reference.convex_optimization import min_norm_point, qp_optimum
 from graspkit.problems import (
     as_rng,
@@ -37,20 +37,6 @@ POINT_TOL = 1e-5
 
 def _scale(value: float | np.ndarray) -> float:
     return 1.0 + float(np.max(np.abs(value))) if np.size(value) else 1.0
-
-
-def _as_point(outcome: Outcome, n: int) -> tuple[np.ndarray | None, str | None]:
-    """The returned point as a length-``n`` vector, or the phrase saying why it is not one."""
-    if outcome.raised:
-        return None, f"raised {outcome.describe_error()} where an optimal point exists"
-    value = outcome.value
-    if not isinstance(value, np.ndarray):
-        return None, f"should return a numpy array of shape ({n},), got {type(value).__name__}"
-    if value.shape != (n,):
-        return None, f"should return an array of shape ({n},), got shape {value.shape}"
-    if not np.all(np.isfinite(value)):
-        return None, "returned an array holding NaN or infinity"
-    return value, None
 
 
 def _infeasibility(x: np.ndarray, A, b, D, e) -> str | None:
@@ -78,7 +64,7 @@ def _judge_program(case: Case, outcome: Outcome, objective) -> str | None:
     if status != "optimal":
         return _expected_error(outcome, status)
     A, b, D, e = (case.data[k] for k in ("A", "b", "D", "e"))
-    x, problem = _as_point(outcome, case.data["n"])
+    x, problem = array_result(outcome, (case.data["n"],), " where an optimal point exists")
     if problem:
         return problem
     problem = _infeasibility(x, A, b, D, e)

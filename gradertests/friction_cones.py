@@ -15,7 +15,7 @@ import inspect
 
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, as_verdict, bind, run
+from gradertests.harness import Case, Check, Outcome, array_result, as_verdict, bind, run
 from gradertests.reference.friction_cones import (
     edge_angles,
     in_friction_cone,
@@ -28,19 +28,6 @@ __all__ = ["check_in_friction_cone", "check_pyramid_edges", "check_soft_finger_e
 
 EDGE_TOL = 1e-9
 ERROR = "error"
-
-
-def _array(outcome: Outcome, shape: tuple[int, int]) -> tuple[np.ndarray | None, str | None]:
-    if outcome.raised:
-        return None, f"raised {outcome.describe_error()}"
-    value = outcome.value
-    if not isinstance(value, np.ndarray) or value.ndim != 2:
-        return None, f"should return a 2-D numpy array of shape {shape}"
-    if value.shape != shape:
-        return None, f"should return an array of shape {shape}, got shape {value.shape}"
-    if not np.all(np.isfinite(value)):
-        return None, "returned an array holding NaN or infinity"
-    return value, None
 
 
 # --- in_friction_cone --------------------------------------------------------------
@@ -179,7 +166,7 @@ def pyramid_cases(seed: int) -> list[Case]:
 def judge_pyramid(case: Case, outcome: Outcome) -> str | None:
     """Judge one pyramid_edges outcome: shape, normalization, inscribed tips, the angles t_k."""
     mu, n = case.data["mu"], case.data["n"]
-    edges, problem = _array(outcome, (3, n))
+    edges, problem = array_result(outcome, (3, n))
     if problem:
         return problem
     problem = _edge_problem(edges, mu)
@@ -258,7 +245,7 @@ def judge_soft_finger(case: Case, outcome: Outcome) -> str | None:
     pyramid is graded in its own cell.
     """
     mu, gamma, n = case.data["mu"], case.data["gamma"], case.data["n"]
-    edges, problem = _array(outcome, (4, 2 * n))
+    edges, problem = array_result(outcome, (4, 2 * n))
     if problem:
         return problem
     if same_columns(edges, soft_finger_edges(mu, gamma, n), EDGE_TOL):

@@ -39,7 +39,7 @@ from fractions import Fraction
 import numpy as np
 import sympy
 
-from gradertests.harness import Call, Case, Check, Outcome, bind, run
+from gradertests.harness import Call, Case, Check, Outcome, array_result, bind, run
 from gradertests.reference.grasp_map import (
     CONTACT_MODELS,
     contact_basis,
@@ -93,20 +93,6 @@ def _floats(value: object) -> np.ndarray | None:
     return array if np.all(np.isfinite(array)) else None
 
 
-def _as_map(outcome: Outcome, shape: tuple[int, int]) -> tuple[np.ndarray | None, str | None]:
-    """The returned matrix as a float array of ``shape``, or the phrase saying why not."""
-    if outcome.raised:
-        return None, f"raised {outcome.describe_error()}"
-    value = outcome.value
-    if not isinstance(value, np.ndarray):
-        return None, f"should return a numpy array of shape {shape}, got {type(value).__name__}"
-    if value.shape != shape:
-        return None, f"should return an array of shape {shape}, got shape {value.shape}"
-    if not np.all(np.isfinite(value)):
-        return None, "returned an array holding NaN or infinity"
-    return value, None
-
-
 # --- contact_basis -----------------------------------------------------------------
 
 
@@ -138,7 +124,7 @@ def judge_basis(case: Case, outcome: Outcome) -> str | None:
             return "raised ValueError, but its message does not list the valid model names"
         return None
     expected = case.data["B"]
-    B, problem = _as_map(outcome, expected.shape)
+    B, problem = array_result(outcome, expected.shape)
     if problem:
         return problem
     forces = len(CONTACT_MODELS[model]) - (model == "soft")
@@ -207,7 +193,7 @@ def contact_map_cases(seed: int) -> list[Case]:
 def judge_contact_map(case: Case, outcome: Outcome) -> str | None:
     """Judge one contact_grasp_map outcome."""
     R, p, B = (case.data[k] for k in ("R", "p", "B"))
-    G, problem = _as_map(outcome, (6, B.shape[1]))
+    G, problem = array_result(outcome, (6, B.shape[1]))
     if problem:
         return problem
     scale = _scale(B) * _scale(p)
@@ -310,7 +296,7 @@ def judge_grasp(case: Case, outcome: Outcome) -> str | None:
     """Judge one grasp_map outcome (a wrong contact_grasp_map is not held against it)."""
     blocks = case.data["blocks"]
     columns = sum(block.shape[1] for block in blocks)
-    G, problem = _as_map(outcome, (6, columns))
+    G, problem = array_result(outcome, (6, columns))
     if problem:
         return problem
     scale = _scale(*[c[1] for c in case.data["contacts"]])

@@ -25,7 +25,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, as_verdict, run
+from gradertests.harness import (
+    Case,
+    Check,
+    Outcome,
+    array_result,
+    judge_known_verdict,
+    run,
+)
 from gradertests.reference.friction_cones import same_columns
 from gradertests.reference.grasp_quality import (
     ferrari_canny,
@@ -46,19 +53,6 @@ TOL = 1e-9
 EPSILON_RTOL = 1e-7
 CLEAR_EPSILON = 1e-3
 ERROR = "error"
-
-
-def _array(outcome: Outcome, shape: tuple[int, int]) -> tuple[np.ndarray | None, str | None]:
-    if outcome.raised:
-        return None, f"raised {outcome.describe_error()}"
-    value = outcome.value
-    if not isinstance(value, np.ndarray) or value.ndim != 2:
-        return None, f"should return a 2-D numpy array of shape {shape}"
-    if value.shape != shape:
-        return None, f"should return an array of shape {shape}, got shape {value.shape}"
-    if not np.all(np.isfinite(value)):
-        return None, "returned an array holding NaN or infinity"
-    return value, None
 
 
 def _on_circle(rng, k: int, radius: float, center=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
@@ -120,7 +114,7 @@ def judge_planar_wrenches(case: Case, outcome: Outcome) -> str | None:
         if not outcome.raised:
             return "returned wrenches instead of raising ValueError"
         return None if outcome.error == "ValueError" else f"raised {outcome.error}, not ValueError"
-    W, problem = _array(outcome, expected.shape)
+    W, problem = array_result(outcome, expected.shape)
     if problem:
         return problem
     for i in range(expected.shape[1] // 2):
@@ -231,19 +225,7 @@ def planar_closure_cases(seed: int) -> list[Case]:
     return cases + _random_clear_grasps(rng, 4)
 
 
-def judge_planar_closure(case: Case, outcome: Outcome) -> str | None:
-    """Judge one planar_force_closure outcome: the known verdict as True or False."""
-    if outcome.raised:
-        return f"raised {outcome.describe_error()}"
-    verdict = as_verdict(outcome.value)
-    if verdict is None:
-        return f"should return True or False, got {type(outcome.value).__name__}"
-    if verdict != case.data["expected"]:
-        return "says the grasp is force closure" if verdict else "misses a force-closure grasp"
-    return None
-
-
-PLANAR_FORCE_CLOSURE = Check("planar_force_closure", planar_closure_cases, judge_planar_closure)
+PLANAR_FORCE_CLOSURE = Check("planar_force_closure", planar_closure_cases, judge_known_verdict)
 
 
 def check_planar_force_closure(planar_force_closure, seed: int) -> None:
@@ -411,7 +393,7 @@ def judge_grasp_wrenches(case: Case, outcome: Outcome) -> str | None:
     data = case.data
     points, normals = data["points"], data["normals"]
     per_contact = data["n"] * (1 if data["gamma"] is None else 2)
-    W, problem = _array(outcome, (6, per_contact * len(points)))
+    W, problem = array_result(outcome, (6, per_contact * len(points)))
     if problem:
         return problem
     for i, (point, normal) in enumerate(zip(points, normals, strict=True)):

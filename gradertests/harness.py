@@ -39,6 +39,8 @@ __all__ = [
     "run",
     "as_result",
     "as_verdict",
+    "array_result",
+    "judge_known_verdict",
     "bind",
     "outcome_to_wire",
     "outcome_from_wire",
@@ -145,6 +147,58 @@ def as_verdict(value: object) -> bool | None:
         return value
     if isinstance(value, np.ndarray) and value.shape == () and float(value) in (0.0, 1.0):
         return bool(value)
+    return None
+
+
+def array_result(
+    outcome: Outcome, shape: tuple[int, ...], when_raised: str = ""
+) -> tuple[np.ndarray | None, str | None]:
+    """The returned value as a finite array of ``shape``, or ``None`` and the phrase why not.
+
+    ``when_raised`` is added to the phrase for a function that raised (for example
+    " where an optimal point exists").
+
+    Examples
+    --------
+    >>> array_result(Outcome(value=np.zeros(3)), (3,))
+    (array([0., 0., 0.]), None)
+    >>> array_result(Outcome(value=np.zeros((2, 3))), (3,))
+    (None, 'should return an array of shape (3,), got shape (2, 3)')
+    >>> array_result(Outcome(value=[0, 0, 0]), (3,))
+    (None, 'should return a numpy array of shape (3,), got list')
+    >>> array_result(Outcome(error="ValueError"), (3,), " where an optimum exists")
+    (None, 'raised ValueError where an optimum exists')
+    """
+    if outcome.raised:
+        return None, f"raised {outcome.describe_error()}{when_raised}"
+    value = outcome.value
+    if not isinstance(value, np.ndarray):
+        return None, f"should return a numpy array of shape {shape}, got {type(value).__name__}"
+    if value.shape != shape:
+        return None, f"should return an array of shape {shape}, got shape {value.shape}"
+    if not np.all(np.isfinite(value)):
+        return None, "returned an array holding NaN or infinity"
+    return value, None
+
+
+def judge_known_verdict(case: Case, outcome: Outcome) -> str | None:
+    """Judge a force-closure answer on a case whose verdict, ``case.data["expected"]``, is clear.
+
+    Examples
+    --------
+    >>> case = Case("a grasp", data={"expected": False})
+    >>> judge_known_verdict(case, Outcome(value=True))
+    'says force closure where there is none'
+    >>> judge_known_verdict(case, Outcome(value=np.array(0.0))) is None
+    True
+    """
+    if outcome.raised:
+        return f"raised {outcome.describe_error()}"
+    verdict = as_verdict(outcome.value)
+    if verdict is None:
+        return f"should return True or False, got {type(outcome.value).__name__}"
+    if verdict != case.data["expected"]:
+        return "says force closure where there is none" if verdict else "misses force closure"
     return None
 
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, run
+from gradertests.harness import Case, Check, Outcome, array_result, run
 from gradertests.reference.wrenches import (
     gravity_wrench,
     transform_wrench,
@@ -61,20 +61,6 @@ def _close(a: np.ndarray, b: np.ndarray, scale: float) -> bool:
 def _scale(*arrays: np.ndarray) -> float:
     """1 plus the largest entry of the given arrays: the size of the numbers involved."""
     return 1.0 + max(float(np.max(np.abs(a))) if np.size(a) else 0.0 for a in arrays)
-
-
-def _as_wrench(outcome: Outcome) -> tuple[np.ndarray | None, str | None]:
-    """The returned wrench as a 6-vector, or the phrase saying why it is not one."""
-    if outcome.raised:
-        return None, f"raised {outcome.describe_error()}"
-    value = outcome.value
-    if not isinstance(value, np.ndarray):
-        return None, f"should return a numpy array of shape (6,), got {type(value).__name__}"
-    if value.shape != (6,):
-        return None, f"should return an array of shape (6,), got shape {value.shape}"
-    if not np.all(np.isfinite(value)):
-        return None, "returned an array holding NaN or infinity"
-    return value, None
 
 
 # --- wrench_from_contact_force -----------------------------------------------------
@@ -121,7 +107,7 @@ def contact_force_cases(seed: int) -> list[Case]:
 
 def judge_contact_force(case: Case, outcome: Outcome) -> str | None:
     """Judge one wrench_from_contact_force outcome."""
-    F, problem = _as_wrench(outcome)
+    F, problem = array_result(outcome, (6,))
     if problem:
         return problem
     f, R, p, expected = (case.data[k] for k in ("f", "R", "p", "F"))
@@ -221,7 +207,7 @@ def _gravity_problem(F: np.ndarray, expected: np.ndarray, p_com: np.ndarray, sca
 
 def judge_gravity(case: Case, outcome: Outcome) -> str | None:
     """Judge one gravity_wrench outcome."""
-    F, problem = _as_wrench(outcome)
+    F, problem = array_result(outcome, (6,))
     if problem:
         return problem
     expected, p_com = case.data["F"], case.data["p_com"]
@@ -293,7 +279,7 @@ def transform_cases(seed: int) -> list[Case]:
 
 def judge_transform(case: Case, outcome: Outcome) -> str | None:
     """Judge one transform_wrench outcome."""
-    F_a, problem = _as_wrench(outcome)
+    F_a, problem = array_result(outcome, (6,))
     if problem:
         return problem
     g_ab, F_b = case.data["g_ab"], case.data["F_b"]
