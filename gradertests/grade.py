@@ -877,7 +877,15 @@ def _run_all(
     suspects: set[int] = set()  # jobs that ran when a zygote died: they now run alone
     counter = zygotes = 0
     try:
-        _check_isolation(_probe(pool, scratch, base), unisolated_ok)
+        protections = _probe(pool, scratch, base)
+        while protections is None:  # the zygote died while it probed
+            zygotes += 1
+            if zygotes > MAX_ZYGOTES:
+                raise RuntimeError("the sandbox zygote keeps dying (see its stderr above)")
+            pool.close()
+            pool = SandboxPool()
+            protections = _probe(pool, scratch, base)
+        _check_isolation(protections, unisolated_ok)
         while todo or running:
             while todo and len(running) < jobs:
                 if running and (
@@ -978,13 +986,18 @@ def _write_job(scratch: Path, spec: dict, submission: Path | None) -> dict[str, 
     return {"job": str(job_file), "results": str(results)}
 
 
-def _probe(pool: SandboxPool, scratch: Path, base: dict) -> list[str]:
-    """The protections a child gets on this machine: run one with no cells and ask it."""
+def _probe(pool: SandboxPool, scratch: Path, base: dict) -> list[str] | None:
+    """The protections a child gets on this machine: run one with no cells and ask it.
+
+    ``None`` when the zygote died before the probe ended (it is then started again).
+    """
     control = _write_job(scratch, {**base, "cells": [], "skip": []}, None)
     pool.submit({"id": "probe", **control})
     results = Path(control["results"])
     while not any(e.get("event") in {"exited", "refused"} for e in pool.events(timeout=1.0)):
-        pass
+        if pool.dead:
+            _clean(results)
+            return None
     events = [json.loads(line) for line in results.read_text().splitlines() if line]
     _clean(results)
     ready = [e for e in events if e.get("event") == "ready"]

@@ -10,7 +10,7 @@ from graspkit.checks import assert_close, assert_feasible, assert_raises, assert
 
 
 def test_quiet_holds_back_print_warnings_logs_and_solver_output(capfd):
-    with quiet() as held:
+    with quiet(prints=False) as held:
         print("to stdout")
         print("to stderr", file=sys.stderr)
         warnings.warn("a warning", stacklevel=1)
@@ -21,6 +21,15 @@ def test_quiet_holds_back_print_warnings_logs_and_solver_output(capfd):
     assert out == "" and err == ""
     assert "to stdout" in held.getvalue() and "to stderr" in held.getvalue()
     assert logging.root.manager.disable == logging.NOTSET
+
+
+def test_quiet_shows_the_students_own_prints_after_the_block(capfd):
+    with quiet():
+        print("my own print")
+        print("to stderr", file=sys.stderr)
+        warnings.warn("a warning", stacklevel=1)
+    out, err = capfd.readouterr()
+    assert out == "my own print\n" and err == ""
 
 
 def test_quiet_restores_output_after_an_exception(capfd):

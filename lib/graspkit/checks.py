@@ -67,7 +67,8 @@ def quiet(prints: bool = True) -> Iterator[io.StringIO]:
     prints back too (the hidden tests use it). Text written to ``sys.stderr`` (and to
     ``sys.stdout`` when it is held) goes to the ``StringIO`` the context yields; output
     of compiled code (solver logs) is discarded; warnings are ignored and logging is
-    disabled for the duration.
+    disabled for the duration. What Python code prints to ``sys.stdout`` counts as a
+    print (cvxpy's own ``verbose=True`` banner among it), so it shows under ``quiet()``.
 
     Examples
     --------
