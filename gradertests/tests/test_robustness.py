@@ -27,14 +27,15 @@ import sympy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gradertests.course import REPO_ROOT, Course, present_assignments, topic_of
+from gradertests.course import REPO_ROOT, present_assignments, topic_of
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, HOSTILE_ELSEWHERE
 from gradertests.grade import RECORD, _hidden_calls, _hidden_cells
 from gradertests.harness import Call, Outcome, Verdict, judge, outcome_from_wire
 from gradertests.results import bounded, event_from_line
 from gradertests.seeds import SECRET_VARIABLE
-from gradertests.submissions import build_submission, graded_test_cells
+from gradertests.submissions import graded_test_cells
+from gradertests.tests.test_class_grading import _course_with
 from gradertests.wire import WireError, _Opaque, decode, encode
 
 CHECKS = [
@@ -245,17 +246,6 @@ def test_lines_of_a_results_file_that_are_not_events_are_refused():
 
 
 # --- whole classes ---------------------------------------------------------------------
-
-
-def _course_with(root, assignment, submissions) -> Course:
-    course = Course.create(root)
-    release = nbformat.read(course.generate_release(assignment), 4)
-    solution = nbformat.read(course.path("solutions", assignment), 4)
-    for submission in submissions:
-        course.submit(
-            submission.student, assignment, build_submission(release, solution, submission)
-        )
-    return course
 
 
 def _lost(scores, cells) -> set[str]:
