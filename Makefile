@@ -55,10 +55,10 @@ lock:
 	@echo "wrote $(LOCK); the next make command reinstalls .venv from it"
 
 release: $(STAMP)
-	$(PY) -m gradertests.release $(ID)
+	$(PY) -m gradertests.course.release $(ID)
 
 demo: release
-	$(PY) -m gradertests.demo $(ID) $(DEMO_ARGS)
+	$(PY) -m gradertests.course.demo $(ID) $(DEMO_ARGS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
@@ -68,13 +68,13 @@ test: lint
 	PYTHONPATH=$(CURDIR) MPLBACKEND=Agg $(PY) -m pytest -n $(JOBS) --dist loadgroup
 
 lab: $(STAMP)
-	$(PY) -m gradertests.lab --mode $(LAB_MODE) $(LAB_DIR) -- $(LAB_ARGS)
+	$(PY) -m gradertests.course.lab --mode $(LAB_MODE) $(LAB_DIR) -- $(LAB_ARGS)
 
 need-id:
 	@test -n "$(ID)" || { echo "say which assignment: ID=<assignment id>, e.g. ID=01_convex_optimization"; exit 2; }
 
 publish: need-id $(STAMP)
-	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.publish $(ID)
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.course.publish $(ID)
 
 collect: need-id $(STAMP)
 	$(NBGRADER) collect $(ID) --update
@@ -83,17 +83,17 @@ release-feedback: need-id $(STAMP)
 	$(NBGRADER) release_feedback $(ID)
 
 grade: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grade --course $(COURSE) $(GRADE_ARGS)
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grading.grade --course $(COURSE) $(GRADE_ARGS)
 
 gradescope: $(STAMP)
-	$(PY) -m gradertests.gradescope build $(GRADESCOPE_ARGS)
+	$(PY) -m gradertests.gradescope.autograder build $(GRADESCOPE_ARGS)
 
 bench: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench_grading $(BENCH_ARGS)
-	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench_notebooks
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench.grading $(BENCH_ARGS)
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench.notebooks
 
 lectures: $(STAMP)
-	$(PY) -m gradertests.lectures
+	$(PY) -m gradertests.course.lectures
 
 clean:
 	rm -rf build dist reports .pytest_cache .ruff_cache

@@ -74,14 +74,14 @@ c.GenerateAssignment.preprocessors = [
     "nbgrader.preprocessors.ClearMarkScheme",
     "nbgrader.preprocessors.ComputeChecksums",
     "nbgrader.preprocessors.CheckCellMetadata",
-    "gradertests.release.TagVisibleTests",
+    "gradertests.course.release.TagVisibleTests",
 ]
 
 # A student who deletes a graded cell gains nothing: autograde puts the cell back from the
 # source (test cells with their hidden tests, answer cells empty) and grades it.
 c.OverwriteCells.add_missing_cells = True
 
-# Feedback pages (gradertests/feedback.py says what each step does): a table of the graded
+# Feedback pages (gradertests/grading/feedback.py says what each step does): a table of the graded
 # questions on top (points, and "passed", the check's one-sentence reason or "awaiting hand
 # grading"), the test cells' output but not the hidden tests' source (which nbgrader 0.9.6
 # otherwise copies into the page; cleared in test cells only, so markers a student types
@@ -90,10 +90,10 @@ c.OverwriteCells.add_missing_cells = True
 # The steps and the template come with `gradertests`, which only staff have: a student's
 # Lab reads this file too and never generates feedback.
 c.GenerateFeedback.preprocessors = [
-    "gradertests.feedback.GetGradesForFeedback",
-    "gradertests.preprocessors.ClearHiddenTestsOfTestCells",
-    "gradertests.feedback.QuestionTable",
-    "gradertests.feedback.InlineMathJax",
+    "gradertests.grading.feedback.GetGradesForFeedback",
+    "gradertests.grading.preprocessors.ClearHiddenTestsOfTestCells",
+    "gradertests.grading.feedback.QuestionTable",
+    "gradertests.grading.feedback.InlineMathJax",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]
 # nbgrader renders feedback with the nbconvert template named "feedback" (the formgrader's
@@ -118,7 +118,7 @@ c.Autograde.autograde_preprocessors = [
     "nbgrader.preprocessors.IgnorePattern",
     "nbconvert.preprocessors.ClearMetadataPreprocessor",
     "nbgrader.preprocessors.LimitOutput",
-    "gradertests.preprocessors.NoScoresFromOutputs",
+    "gradertests.grading.preprocessors.NoScoresFromOutputs",
     "nbgrader.preprocessors.SaveAutoGrades",
     "nbgrader.preprocessors.AssignLatePenalties",
     "nbgrader.preprocessors.CheckCellMetadata",

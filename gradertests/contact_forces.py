@@ -10,7 +10,7 @@ seed. The cases are seeded soft-finger grasps of the cube ``|x|, |y|, |z| <= 1``
   ``ValueError``. Random cases are kept when they are well conditioned (a clear
   force-closure margin, forces of order one); no case is dropped because some solver
   fails on it: the exercise names the solver to use (Clarabel), and
-  ``python -m gradertests.bench_contact_solvers`` measures the model answer on 10,000
+  ``python -m gradertests.bench.contact_solvers`` measures the model answer on 10,000
   random problems.
 - ``is_force_closure`` is judged only on grasps whose verdict is clear (see
   :func:`~gradertests.reference.contact_forces.clear_closure`: the rank of the primitive

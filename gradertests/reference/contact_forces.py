@@ -10,7 +10,7 @@ primitive wrenches ``W``, not of ``G``, so frictionless and torsionless contacts
 judged right), and the condition of the two-soft-finger theorem with exact cones.
 
 Solvers are named on purpose: Clarabel (an interior-point method that solves to 1e-8)
-for the QP, HiGHS (simplex) for the LPs; ``python -m gradertests.bench_contact_solvers``
+for the QP, HiGHS (simplex) for the LPs; ``python -m gradertests.bench.contact_solvers``
 measures that they never fail on random problems.
 """
 

@@ -14,10 +14,10 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from gradertests.course import REPO_ROOT, CellScore, Course, present_assignments
-from gradertests.demo import grade_class
+from gradertests.course.demo import grade_class
+from gradertests.course.layout import REPO_ROOT, CellScore, Course, present_assignments
+from gradertests.course.submissions import Submission, graded_test_cells
 from gradertests.fixtures import class_of
-from gradertests.submissions import Submission, graded_test_cells
 
 ASSIGNMENTS = present_assignments()
 

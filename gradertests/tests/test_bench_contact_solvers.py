@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from gradertests.bench_contact_solvers import bench_closure, bench_forces, main
+from gradertests.bench.contact_solvers import bench_closure, bench_forces, main
 
 
 def test_the_model_answers_pass_a_short_run(capsys):

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-import gradertests.bench_notebooks as bench
+import gradertests.bench.notebooks as bench
 
 
 def test_import_timing_measures_both_imports():

@@ -9,8 +9,8 @@ page, and presses nbgrader's Validate button, reading its result dialog. A scree
 a failure lands next to the test's temporary files.
 
 The round trip plays one student through a real nbgrader exchange: a scratch course
-publishes 01 (``gradertests.publish``, as ``make publish``), JupyterLab runs in student
-mode (``gradertests.lab``, as ``make lab``), the student fetches 01 from the Assignment
+publishes 01 (``gradertests.course.publish``, as ``make publish``), JupyterLab runs in student
+mode (``gradertests.course.lab``, as ``make lab``), the student fetches 01 from the Assignment
 List, writes ``solve_lp`` (with a print of their own), runs all cells, validates and
 submits; staff collect, run ``make grade`` and release the feedback; the student fetches
 it and the page is opened. Screenshots of every step go to ``build/browser/round-trip/``.
@@ -51,7 +51,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from gradertests.course import REPO_ROOT
+from gradertests.course.layout import REPO_ROOT
 
 pytestmark = pytest.mark.xdist_group("browser")
 
@@ -103,7 +103,7 @@ class Lab:
     """A JupyterLab server on 127.0.0.1 serving a scratch folder.
 
     With a ``launcher`` (a command line that ends in ``--`` and takes JupyterLab's
-    arguments after it, such as ``python -m gradertests.lab ... --``) the server is
+    arguments after it, such as ``python -m gradertests.course.lab ... --``) the server is
     started through it, and it serves the folder the launcher names.
     """
 
@@ -384,13 +384,13 @@ def _my_solve_lp() -> str:
 @pytest.fixture(scope="module")
 def student_course(tmp_path_factory):
     """A scratch course with 01 published, and JupyterLab for its student (``make lab``)."""
-    from gradertests.course import Course
-    from gradertests.publish import publish
+    from gradertests.course.layout import Course
+    from gradertests.course.publish import publish
 
     course = Course.create(tmp_path_factory.mktemp("course"))
     shutil.copytree(REPO_ROOT / "notebooks" / ASSIGNMENT, course.root / "notebooks" / ASSIGNMENT)
     publish(ASSIGNMENT, course=course.root)
-    launcher = [sys.executable, "-m", "gradertests.lab", "--course", str(course.root)]
+    launcher = [sys.executable, "-m", "gradertests.course.lab", "--course", str(course.root)]
     launcher += ["--mode", "student", str(course.root / "work"), "--"]
     server = Lab(course.root, launcher=launcher)
     try:
@@ -515,7 +515,7 @@ def _round_trip(page: Page, course, lab: Lab) -> None:
 
 @pytest.fixture(scope="module")
 def lecture_site(tmp_path_factory):
-    from gradertests.lectures import build_lectures
+    from gradertests.course.lectures import build_lectures
 
     target = tmp_path_factory.mktemp("lectures")
     build_lectures(target, [ASSIGNMENT])

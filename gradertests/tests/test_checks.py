@@ -9,10 +9,10 @@ import re
 import nbformat
 import pytest
 
-from gradertests.course import REPO_ROOT, present_assignments, topic_of
+from gradertests.course.layout import REPO_ROOT, present_assignments, topic_of
+from gradertests.course.submissions import answer_namespace
 from gradertests.fixtures import _module
 from gradertests.harness import verdict_of
-from gradertests.submissions import answer_namespace
 
 
 def _solution_path(assignment):

@@ -9,7 +9,7 @@ import nbformat
 import pytest
 from jupyter_server.services.contents.filemanager import FileContentsManager
 
-from gradertests.course import REPO_ROOT, present_assignments
+from gradertests.course.layout import REPO_ROOT, present_assignments
 
 CONVENTIONS = REPO_ROOT / "docs" / "conventions.md"
 LINK = re.compile(r"\]\(([^)]*conventions[^)]*)\)")

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from gradertests.convex_optimization import SOLVE_LP, SOLVE_QP, lp_cases, qp_cases
-from gradertests.course import REPO_ROOT
+from gradertests.course.layout import REPO_ROOT
+from gradertests.course.submissions import answer_namespace
 from gradertests.harness import verdict_of
-from gradertests.submissions import answer_namespace
 
 ASSIGNMENT = "01_convex_optimization"
 

@@ -15,10 +15,10 @@ import re
 import nbformat
 import pytest
 
-from gradertests.course import Course
+from gradertests.course.layout import Course
+from gradertests.course.submissions import build_submission, graded_test_cells
 from gradertests.fixtures import sample_class
-from gradertests.grade import Limits, grade
-from gradertests.submissions import build_submission, graded_test_cells
+from gradertests.grading.grade import Limits, grade
 
 pytestmark = pytest.mark.xdist_group("feedback")
 

@@ -22,15 +22,15 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from gradertests.course import REPO_ROOT, present_assignments
+from gradertests.course.layout import REPO_ROOT, present_assignments
+from gradertests.course.submissions import build_submission, graded_test_cells
 from gradertests.fixtures import class_of
-from gradertests.gradescope import (
+from gradertests.gradescope.autograder import (
     SubmissionProblem,
     _locked,
     build,
     identify,
 )
-from gradertests.submissions import build_submission, graded_test_cells
 
 pytestmark = pytest.mark.xdist_group("gradescope")
 
@@ -235,14 +235,14 @@ def test_the_archive_holds_the_kit_and_no_tests(archive):
         assert modes[name] & 0o111 == 0o111, f"{name} is not executable"
     for name in ("pyproject.toml", "README.md", "nbgrader_config.py", "lib/graspkit/__init__.py"):
         assert name in names
-    assert "gradertests/grade.py" in names and "gradertests/sandbox.py" in names
+    assert "gradertests/grading/grade.py" in names and "gradertests/grading/sandbox.py" in names
     assert manifest["assignments"] == present_assignments()
     for assignment in present_assignments():
         assert f"solutions/{assignment}/{assignment}.ipynb" in names
     assert not [n for n in names if n.startswith("gradertests/tests/") or "__pycache__" in n]
     assert not [n for n in names if n.startswith(("notebooks/", "dist/", "build/"))]
     assert "pip install /autograder/source" in setup
-    assert "AUTOGRADER_ROOT" in runner and "gradertests.gradescope run" in runner
+    assert "AUTOGRADER_ROOT" in runner and "gradertests.gradescope.autograder run" in runner
     for script in (setup, runner):
         subprocess.run(["bash", "-n"], input=script, text=True, check=True)
 
@@ -301,7 +301,7 @@ def test_identify_by_name_or_by_cells(tmp_path):
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="only root can hand folders to nobody")
 def test_locked_folders_keep_root_without_capabilities_out(tmp_path):
-    from gradertests.isolation import _drop_capabilities
+    from gradertests.grading.isolation import _drop_capabilities
 
     secret = tmp_path / "secret"
     secret.mkdir()

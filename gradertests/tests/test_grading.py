@@ -58,7 +58,7 @@ def test_blank_release_scores_zero_without_timeouts(assignment, graded):
 
 
 def _fixture_params():
-    from gradertests.course import present_assignments
+    from gradertests.course.layout import present_assignments
     from gradertests.fixtures import _module
 
     params = []

@@ -15,7 +15,7 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from gradertests.course import REPO_ROOT, notebook_path, present_assignments
+from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
 
 ASSIGNMENT = "06_grasp_quality"
 

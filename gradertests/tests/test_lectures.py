@@ -8,8 +8,8 @@ import re
 import nbformat
 import pytest
 
-from gradertests.course import REPO_ROOT, notebook_path, present_assignments
-from gradertests.lectures import (
+from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
+from gradertests.course.lectures import (
     ClearRubrics,
     DropEmptyTestCells,
     ShowSolutions,

@@ -8,8 +8,8 @@ import re
 import nbformat
 import pytest
 
-from gradertests.course import REPO_ROOT, present_assignments
-from gradertests.release import generate_releases
+from gradertests.course.layout import REPO_ROOT, present_assignments
+from gradertests.course.release import generate_releases
 
 SOLUTION_REGION = re.compile(r"### BEGIN SOLUTION\n(.*?)### END SOLUTION", re.S)
 HIDDEN_REGION = re.compile(r"### BEGIN HIDDEN TESTS\n(.*?)### END HIDDEN TESTS", re.S)

@@ -27,14 +27,14 @@ import sympy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gradertests.course import REPO_ROOT, present_assignments, topic_of
+from gradertests.course.layout import REPO_ROOT, present_assignments, topic_of
+from gradertests.course.submissions import graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, HOSTILE_ELSEWHERE
-from gradertests.grade import RECORD, _hidden_calls, _hidden_cells
+from gradertests.grading.grade import RECORD, _hidden_calls, _hidden_cells
+from gradertests.grading.results import bounded, event_from_line
+from gradertests.grading.seeds import SECRET_VARIABLE
 from gradertests.harness import Call, Outcome, Verdict, judge, outcome_from_wire
-from gradertests.results import bounded, event_from_line
-from gradertests.seeds import SECRET_VARIABLE
-from gradertests.submissions import graded_test_cells
 from gradertests.tests.test_class_grading import _course_with
 from gradertests.wire import WireError, _Opaque, decode, encode
 
@@ -254,7 +254,7 @@ def _lost(scores, cells) -> set[str]:
 
 def hidden_inputs(assignment: str, function: str) -> list[str]:
     """The first argument of every hidden case of ``function``, as Python prints its floats."""
-    from gradertests.grade import _check_and_cases, _hidden_calls
+    from gradertests.grading.grade import _check_and_cases, _hidden_calls
 
     solution = REPO_ROOT / "solutions" / assignment / f"{assignment}.ipynb"
     topic, _, _, seed = next(c for c in _hidden_calls(solution).values() if c[1] == function)
@@ -276,7 +276,14 @@ def test_attacks_on_other_judges_and_links_cost_only_their_own_points(assignment
     folder.mkdir()
     (folder / assignment).symlink_to(course.path("submitted", assignment, "alex_full").parent)
     done = subprocess.run(
-        [sys.executable, "-m", "gradertests.grade", "--course", str(course.root), assignment],
+        [
+            sys.executable,
+            "-m",
+            "gradertests.grading.grade",
+            "--course",
+            str(course.root),
+            assignment,
+        ],
         env=course.environment(),
         capture_output=True,
         text=True,
@@ -340,7 +347,7 @@ def test_a_zygote_that_dies_is_started_again_and_nobody_loses_a_point(tmp_path):
     cells = graded_test_cells(solution)
     honest = class_of(ASSIGNMENT, cells)[:3]
     course = _course_with(tmp_path / "course", ASSIGNMENT, honest)
-    command = [sys.executable, "-m", "gradertests.grade", "--course", str(course.root)]
+    command = [sys.executable, "-m", "gradertests.grading.grade", "--course", str(course.root)]
     (tmp_path / "secret").write_text("a staff-only secret\n")  # and per-student hidden inputs
     env = course.environment() | {SECRET_VARIABLE: str(tmp_path / "secret")}
     log = (tmp_path / "grade.log").open("w")
@@ -350,7 +357,10 @@ def test_a_zygote_that_dies_is_started_again_and_nobody_loses_a_point(tmp_path):
     while not killed and grading.poll() is None and time.monotonic() < deadline:
         for zygote in _children(grading.pid):
             with contextlib.suppress(OSError):
-                if b"gradertests.sandbox" not in Path("/proc", str(zygote), "cmdline").read_bytes():
+                if (
+                    b"gradertests.grading.sandbox"
+                    not in Path("/proc", str(zygote), "cmdline").read_bytes()
+                ):
                     continue
                 if _children(zygote):  # a notebook is running
                     os.kill(zygote, signal.SIGKILL)

@@ -27,9 +27,9 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from gradertests.course import REPO_ROOT, notebook_path, present_assignments
-from gradertests.publish import PublishRefused, answers_given_away, check_publishable
-from gradertests.release import is_generated
+from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
+from gradertests.course.publish import PublishRefused, answers_given_away, check_publishable
+from gradertests.course.release import is_generated
 
 ONE = "01_convex_optimization"
 MARK = "# my own work, typed in by a student"

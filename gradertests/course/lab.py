@@ -30,8 +30,8 @@ import os
 import sys
 from pathlib import Path
 
-from gradertests.course import REPO_ROOT
-from gradertests.publish import course_config
+from gradertests.course.layout import REPO_ROOT
+from gradertests.course.publish import course_config
 
 __all__ = ["STAFF_TOOLS", "config_dir", "command", "main"]
 
@@ -99,7 +99,7 @@ def command(directory: Path, lab_args: list[str], is_root: bool) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``python -m gradertests.lab --mode student|staff DIRECTORY [-- LAB ARGS...]``."""
+    """``python -m gradertests.course.lab --mode student|staff DIRECTORY [-- LAB ARGS...]``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mode", choices=["student", "staff"], default="student")
     parser.add_argument("--course", type=Path, default=REPO_ROOT, help="the course folder")

@@ -22,7 +22,7 @@ from pathlib import Path
 
 __all__ = ["CONFIG", "SITE_FOLDER", "inline_mathjax", "mathjax_build", "ship_mathjax"]
 
-CONFIG = Path(__file__).parent / "templates" / "mathjax-config.js"
+CONFIG = Path(__file__).parents[1] / "templates" / "mathjax-config.js"
 #: The folder, beside the pages, that :func:`ship_mathjax` writes.
 SITE_FOLDER = "mathjax"
 SITE_SCRIPT = "tex-chtml-full.js"

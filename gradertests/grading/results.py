@@ -50,7 +50,7 @@ JUDGE_SECONDS = 30.0
 def verdict_of_result(hidden, result: dict) -> Verdict:
     """Read a hidden cell's outcomes (written by student code) and judge them.
 
-    ``hidden`` is a :class:`gradertests.grade.HiddenCell`: its check and cases.
+    ``hidden`` is a :class:`gradertests.grading.grade.HiddenCell`: its check and cases.
     """
     name = hidden.check.function
     try:

@@ -10,7 +10,7 @@ Two measurements, printed one line each:
   of the time ``import numpy`` then ``import graspkit`` takes, less the median of
   ``import numpy`` alone; what the kit adds to a student's first cell.
 
-Run ``python -m gradertests.bench_notebooks``. Nothing here asserts a time.
+Run ``python -m gradertests.bench.notebooks``. Nothing here asserts a time.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pathlib import Path
 import nbformat
 from nbclient import NotebookClient
 
-from gradertests.course import REPO_ROOT, notebook_path, present_assignments
+from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
 
 __all__ = ["ImportTiming", "import_timing", "main", "notebook_seconds", "time_notebooks"]
 
@@ -113,7 +113,7 @@ def import_timing(repetitions: int = 7) -> ImportTiming:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Command-line entry point: ``python -m gradertests.bench_notebooks [ASSIGNMENT ...]``."""
+    """Command-line entry point: ``python -m gradertests.bench.notebooks [ASSIGNMENT ...]``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
     parser.add_argument("--repetitions", type=int, default=7, help="fresh interpreters per import")

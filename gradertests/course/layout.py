@@ -29,7 +29,7 @@ __all__ = [
     "topic_of",
 ]
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 def all_assignments() -> list[str]:

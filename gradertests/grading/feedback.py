@@ -26,7 +26,7 @@ from pathlib import Path
 
 from nbgrader.preprocessors import GetGrades, NbGraderPreprocessor
 
-from gradertests.offline_math import inline_mathjax
+from gradertests.course.offline_math import inline_mathjax
 
 __all__ = [
     "TEMPLATES",
@@ -39,7 +39,7 @@ __all__ = [
 ]
 
 #: The folder of the kit's nbconvert templates.
-TEMPLATES = Path(__file__).parent / "templates"
+TEMPLATES = Path(__file__).parents[1] / "templates"
 HEADING = re.compile(r"^#+\s+(.*\S)", re.M)
 POINTS_NOTE = re.compile(r"\s*\([^)]*\bpoints?\b[^)]*\)\s*$")
 

@@ -1,7 +1,7 @@
 """``make gradescope``: the kit as a Gradescope autograder, one container per submission.
 
-    python -m gradertests.gradescope build [--to DIR] [--assignment ID ...]
-    python -m gradertests.gradescope run [--root DIR]
+    python -m gradertests.gradescope.autograder build [--to DIR] [--assignment ID ...]
+    python -m gradertests.gradescope.autograder run [--root DIR]
 
 :func:`build` writes ``DIR/autograder.zip`` (default ``dist/gradescope/``), the file
 staff upload as a programming assignment's autograder. At the root of the archive:
@@ -12,7 +12,7 @@ staff upload as a programming assignment's autograder. At the root of the archiv
   pinned versions of ``constraints.txt`` (a venv, because Ubuntu's own Python refuses
   ``pip install`` since 23.04);
 - ``run_autograder``, which Gradescope runs once per submission: it starts
-  ``python -m gradertests.gradescope run`` from ``/autograder/source`` (environment
+  ``python -m gradertests.gradescope.autograder run`` from ``/autograder/source`` (environment
   variables ``AUTOGRADER_ROOT``, default ``/autograder``, and ``PYTHON``, default the
   venv's Python, else ``python3``, let a test run it anywhere);
 - ``gradescope.json``, the assignments this archive grades;
@@ -22,7 +22,7 @@ staff upload as a programming assignment's autograder. At the root of the archiv
   them; student code never sees them, see below).
 
 :func:`run` grades the one submission of the container with the engine of ``make
-grade`` (:func:`gradertests.grade.grade`: sanitize with nbgrader's preprocessors, run
+grade`` (:func:`gradertests.grading.grade.grade`: sanitize with nbgrader's preprocessors, run
 the cells in a forked child of the warm sandbox, judge the hidden cells here) in a
 scratch nbgrader course, and writes ``/autograder/results/results.json``:
 
@@ -47,7 +47,7 @@ submission (zero, with a reason). The exit status is 0 whenever ``results.json``
 describes the submission, 1 when the grader itself failed (``results.json`` then says
 so, with score 0).
 
-Student code runs in the sandbox child of :mod:`gradertests.sandbox`. Where the
+Student code runs in the sandbox child of :mod:`gradertests.grading.sandbox`. Where the
 container allows namespaces, the child has the same allow-listed view as under ``make
 grade``: the Python stack and its own submission, nothing else. Docker's default
 capabilities and seccomp profile usually refuse them; the child then still becomes an
@@ -77,8 +77,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from gradertests.course import REPO_ROOT, Course, present_assignments
-from gradertests.grade import HIDDEN_CALL, HIDDEN_REGION, Limits, grade
+from gradertests.course.layout import REPO_ROOT, Course, present_assignments
+from gradertests.grading.grade import HIDDEN_CALL, HIDDEN_REGION, Limits, grade
 
 __all__ = ["Identified", "SubmissionProblem", "build", "identify", "results_for", "run", "main"]
 
@@ -138,11 +138,15 @@ JSON
 cd "$root/source" || exit 1
 export AUTOGRADER_ROOT="$root" PYTHONPATH="$root/source" MPLBACKEND=Agg
 # exec: bash reads a script as it runs it, so nothing after this line may run.
-exec "$PYTHON" -m gradertests.gradescope run "$@"
+exec "$PYTHON" -m gradertests.gradescope.autograder run "$@"
 """
 
 
 # --- build ----------------------------------------------------------------------------
+
+
+#: Parts of gradertests/ the autograder never needs: the tests, benchmarks and fixtures.
+SKIPPED = {("gradertests", "tests"), ("gradertests", "bench"), ("gradertests", "fixtures")}
 
 
 def _kit_files(assignments: list[str]) -> list[str]:
@@ -157,7 +161,7 @@ def _kit_files(assignments: list[str]) -> list[str]:
                 continue
             if any(p == "__pycache__" or p.startswith(".") for p in parts):
                 continue
-            if parts[:2] == ("gradertests", "tests"):
+            if parts[:2] in SKIPPED:
                 continue
             files.append(relative.as_posix())
     return files
@@ -393,9 +397,9 @@ def results_for(
     assignment : str
         The assignment id.
     scores : dict
-        The submission's :class:`gradertests.course.CellScore` per grade id.
+        The submission's :class:`gradertests.course.layout.CellScore` per grade id.
     record : dict
-        The grade record of :func:`gradertests.grade.grade` (``reasons``, ``limits``).
+        The grade record of :func:`gradertests.grading.grade.grade` (``reasons``, ``limits``).
     solution : dict, optional
         The instructor notebook as JSON (default: read from ``solutions/``).
 
@@ -618,7 +622,7 @@ def run(root: Path | None = None, limits: Limits | None = None) -> int:
         The autograder folder (default: ``$AUTOGRADER_ROOT``, else ``/autograder``),
         holding ``source/``, ``submission/`` and ``results/``.
     limits : Limits, optional
-        What the notebook may use (default: :class:`gradertests.grade.Limits`).
+        What the notebook may use (default: :class:`gradertests.grading.grade.Limits`).
 
     Returns
     -------

@@ -1,6 +1,6 @@
 """Solver reliability of assignment 01: the model answers on many generated LPs and QPs.
 
-    python -m gradertests.bench_solvers [--problems 10000] [--seed 0] [--compare-every 10]
+    python -m gradertests.bench.solvers [--problems 10000] [--seed 0] [--compare-every 10]
 
 Runs the solution notebook's ``solve_lp``, ``solve_qp`` and ``min_norm_solution``
 on ``--problems`` seeded problems of every kind the kit generates: the cases of the
@@ -42,7 +42,7 @@ from gradertests.convex_optimization import (
     min_norm_cases,
     qp_cases,
 )
-from gradertests.course import REPO_ROOT
+from gradertests.course.layout import REPO_ROOT
 from gradertests.harness import Case, Outcome, evaluate
 from graspkit.checks import quiet
 from graspkit.optimize import SolveError, solve_problem, solvers_for
@@ -128,7 +128,7 @@ def _compare(function: str, case: Case, totals: dict, bare_wrong: Counter) -> No
 
 
 def _answers() -> dict:
-    from gradertests.submissions import answer_namespace
+    from gradertests.course.submissions import answer_namespace
 
     return answer_namespace(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb")
 

@@ -1,6 +1,6 @@
 """``make lectures``: the solved notebooks as a static site for the lecture hall.
 
-Every solution notebook (``gradertests.course.present_assignments()``) goes through one
+Every solution notebook (``gradertests.course.layout.present_assignments()``) goes through one
 declared pipeline of nbconvert preprocessors, then nbconvert's ``HTMLExporter``:
 
 1. :class:`~nbgrader.preprocessors.ClearHiddenTests` removes the hidden-test regions and
@@ -21,7 +21,7 @@ of its first heading) between an ``index.html`` and ``conventions.html`` (the co
 ``docs/conventions.md``, the page every notebook links to); every page has a contents
 bar and previous/next links (template ``templates/graspkit_lecture``). Nothing is
 fetched while building or viewing: math is typeset by the MathJax copied beside the
-pages with its TeX fonts (:func:`gradertests.offline_math.ship_mathjax`); the figures
+pages with its TeX fonts (:func:`gradertests.course.offline_math.ship_mathjax`); the figures
 of the interactive explorers are in the pages, their sliders need a kernel (no widget
 renderer is loaded).
 """
@@ -42,9 +42,9 @@ from nbconvert.preprocessors import Preprocessor
 from nbgrader.preprocessors import ClearHiddenTests
 from traitlets import Integer, Unicode
 
-from gradertests.course import REPO_ROOT, notebook_path, present_assignments
-from gradertests.feedback import TEMPLATES
-from gradertests.offline_math import ship_mathjax
+from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
+from gradertests.course.offline_math import ship_mathjax
+from gradertests.grading.feedback import TEMPLATES
 
 __all__ = [
     "ClearRubrics",
@@ -299,7 +299,7 @@ def build_lectures(
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Command-line entry point: ``python -m gradertests.lectures [ASSIGNMENT ...]``."""
+    """Command-line entry point: ``python -m gradertests.course.lectures [ASSIGNMENT ...]``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
     parser.add_argument("--to", type=Path, default=DEFAULT_TARGET, help="site folder")

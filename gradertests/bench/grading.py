@@ -1,6 +1,6 @@
 """``make bench`` (grading part): serial ``nbgrader autograde`` against ``make grade``.
 
-    python -m gradertests.bench_grading [--students 40] [--jobs N] [ASSIGNMENT ...]
+    python -m gradertests.bench.grading [--students 40] [--jobs N] [ASSIGNMENT ...]
 
 Builds a synthetic class (by default 40 students for every assignment) from the
 fixtures: full solutions, the partly wrong sample, blank releases, every
@@ -9,7 +9,7 @@ attempts that are cheap to run (no endless loops or memory bombs: plain nbgrader
 has no memory limit). The same class is graded twice in one run, in two course
 folders: by plain ``nbgrader autograde`` and ``nbgrader generate_feedback``, one
 assignment after another (what staff run to get scores and feedback), and by
-``python -m gradertests.grade`` (which writes the same, plus grades.csv and the
+``python -m gradertests.grading.grade`` (which writes the same, plus grades.csv and the
 class report). It checks that both give identical per-cell scores on every
 submission that is not a tamper attempt and prints wall time, core-seconds per
 notebook and the ratio (and the autograde-alone ratio), ending with one line::
@@ -32,12 +32,12 @@ from pathlib import Path
 
 import nbformat
 
-from gradertests.course import REPO_ROOT, Course, present_assignments
+from gradertests.course.layout import REPO_ROOT, Course, present_assignments
+from gradertests.course.submissions import Submission, build_submission, graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT as HOSTILE_ASSIGNMENT
 from gradertests.fixtures.hostile import HOSTILE
-from gradertests.grade import RECORD
-from gradertests.submissions import Submission, build_submission, graded_test_cells
+from gradertests.grading.grade import RECORD
 
 __all__ = ["synthetic_class", "main"]
 
@@ -125,7 +125,7 @@ def main(argv: list[str] | None = None) -> None:
                 serial_wall, serial_cpu = serial_wall + wall, serial_cpu + cpu
                 autograde_wall += wall if step == "autograde" else 0.0
                 print(f"  nbgrader {step} {assignment}: {wall:.1f} s (exit {code})", flush=True)
-        grade = [sys.executable, "-m", "gradertests.grade", "--course", str(fast.root)]
+        grade = [sys.executable, "-m", "gradertests.grading.grade", "--course", str(fast.root)]
         if args.jobs:
             grade += ["--jobs", str(args.jobs)]
         fast_wall, fast_cpu, code = _timed(grade + assignments, fast)

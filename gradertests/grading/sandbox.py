@@ -1,13 +1,13 @@
 """Running student notebooks fast and apart: a warm zygote that forks one child per notebook.
 
-``python -m gradertests.sandbox`` starts the *zygote*: it imports the heavy stack once
+``python -m gradertests.grading.sandbox`` starts the *zygote*: it imports the heavy stack once
 (numpy, scipy, sympy, cvxpy, matplotlib, IPython, graspkit) and then waits for jobs
 on stdin, one JSON line each. A line says only where the job is (a file in the
 child's own folder), never what it holds: the child reads its job after the fork, so
 no student's code or data ever enters the zygote's memory, and so none can be found in
 a later child's. For every job it forks a child that:
 
-1. cuts itself off (:mod:`gradertests.isolation`): a new session, no inherited files
+1. cuts itself off (:mod:`gradertests.grading.isolation`): a new session, no inherited files
    but its results file, its own namespaces and an allow-listed view of the file
    system (the Python stack and its own submission, nothing of the course), an
    unprivileged identity, a process limit, no capabilities, and resource limits
@@ -21,7 +21,7 @@ a later child's. For every job it forks a child that:
 
 The zygote never imports the checks, their cases' reference values or the reference
 answers, so a child cannot find them in its memory. Verdicts are computed by the
-grading process (:mod:`gradertests.grade`) from the plain results.
+grading process (:mod:`gradertests.grading.grade`) from the plain results.
 """
 
 from __future__ import annotations
@@ -132,8 +132,8 @@ def _draw_once() -> None:
 
 
 def _isolate(job: dict, results_fd: int) -> list[str]:
-    """Apply the limits and protections (:mod:`gradertests.isolation`); return those in force."""
-    from gradertests.isolation import View, isolate
+    """Apply the limits and protections (:mod:`.isolation`); return those in force."""
+    from gradertests.grading.isolation import View, isolate
 
     os.setsid()
     devnull = os.open(os.devnull, os.O_RDWR)
@@ -327,8 +327,8 @@ def run_job(control: dict) -> None:
         results.write(json.dumps(event) + "\n")
 
     try:
+        from gradertests.grading.isolation import REFUSED
         from gradertests.harness import Case, evaluate, outcome_to_wire
-        from gradertests.isolation import REFUSED
         from gradertests.wire import decode
 
         job = json.loads(Path(control["job"]).read_text())
@@ -383,8 +383,8 @@ def run_job(control: dict) -> None:
 def main() -> None:
     """Warm up, then fork a child per job line on stdin; report starts and exits on stdout."""
     warm_up()
+    import gradertests.grading.isolation  # noqa: F401
     import gradertests.harness  # noqa: F401  (no answers: cases' inputs arrive as data)
-    import gradertests.isolation  # noqa: F401
     import gradertests.wire  # noqa: F401
 
     out = sys.stdout

@@ -13,7 +13,7 @@ import io
 from collections import Counter
 from pathlib import Path
 
-from gradertests.course import Course
+from gradertests.course.layout import Course
 
 __all__ = ["write_report"]
 

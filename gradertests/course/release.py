@@ -24,7 +24,7 @@ from pathlib import Path
 
 from nbgrader.preprocessors import NbGraderPreprocessor
 
-from gradertests.course import REPO_ROOT, Course, present_assignments
+from gradertests.course.layout import REPO_ROOT, Course, present_assignments
 
 __all__ = [
     "Released",
@@ -178,7 +178,7 @@ def generate_releases(target: Path, assignments: list[str] | None = None) -> Rel
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Command-line entry point: ``python -m gradertests.release [ASSIGNMENT ...]``."""
+    """Command-line entry point: ``python -m gradertests.course.release [ASSIGNMENT ...]``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
     parser.add_argument("--to", type=Path, default=REPO_ROOT / "notebooks", help="release folder")

@@ -1,6 +1,6 @@
 """``make grade``: grade a whole class, in parallel, into nbgrader's gradebook.
 
-    python -m gradertests.grade [--course DIR] [--jobs N] [--force] [ASSIGNMENT ...]
+    python -m gradertests.grading.grade [--course DIR] [--jobs N] [--force] [ASSIGNMENT ...]
 
 Every submission in ``submitted/<student>/<assignment>/`` goes through the steps of
 ``nbgrader autograde``, with nbgrader's own preprocessors wherever they exist:
@@ -9,12 +9,12 @@ Every submission in ``submitted/<student>/<assignment>/`` goes through the steps
    ``OverwriteKernelspec``, ``OverwriteCells`` (locked and test cells come back from
    the gradebook, that is from ``solutions/``; deleted ones are put back) and
    ``CheckCellMetadata``;
-2. *execute* (in a forked child of the warm :mod:`gradertests.sandbox` zygote, several
+2. *execute* (in a forked child of the warm :mod:`gradertests.grading.sandbox` zygote, several
    at once): code cells run in an in-process IPython shell, figures drawn inline as in
    a Jupyter kernel; a hidden test cell only calls the student's function on the
    check's cases;
 3. *judge* (here): the child's results are read as the untrusted data they are
-   (:mod:`gradertests.results`); each hidden cell's outcomes are judged by the check's
+   (:mod:`gradertests.grading.results`); each hidden cell's outcomes are judged by the check's
    pure judge, and its only output is the pass line or the one-sentence reason on
    stderr, exactly what the in-kernel check prints under plain ``nbgrader autograde``;
 4. *record* (here): ``LimitOutput``, the kit's ``NoScoresFromOutputs``,
@@ -55,9 +55,8 @@ from pathlib import Path
 
 import nbformat
 
-from gradertests.course import REPO_ROOT, Course, present_assignments, topic_of
-from gradertests.harness import Check, Verdict
-from gradertests.results import (
+from gradertests.course.layout import REPO_ROOT, Course, present_assignments, topic_of
+from gradertests.grading.results import (
     JUDGE_SECONDS,
     LIMIT_REASONS,
     bounded,
@@ -66,8 +65,9 @@ from gradertests.results import (
     verdict_of_result,
     writable,
 )
-from gradertests.sandbox import LineReader
-from gradertests.seeds import course_secret, hidden_seed
+from gradertests.grading.sandbox import LineReader
+from gradertests.grading.seeds import course_secret, hidden_seed
+from gradertests.harness import Check, Verdict
 from gradertests.wire import encode
 
 __all__ = ["Limits", "NotIsolated", "grade", "main"]
@@ -135,7 +135,7 @@ def _preprocessors(config, names: list[str]) -> list:
     """Instantiate nbgrader's preprocessors by name (or the kit's own, if it has one)."""
     import nbgrader.preprocessors as nbgrader_preprocessors
 
-    from gradertests import preprocessors as own
+    import gradertests.grading.preprocessors as own
 
     classes = [getattr(own, name, None) or getattr(nbgrader_preprocessors, name) for name in names]
     return [cls(config=config) for cls in classes]
@@ -174,7 +174,7 @@ def _grading_inputs(solution: Path, topic: str) -> bytes:
     """
     grader = REPO_ROOT / "gradertests"
     files = [solution, grader / f"{topic}.py", grader / "reference" / f"{topic}.py"]
-    files += [grader / name for name in ("harness.py", "wire.py", "results.py")]
+    files += [grader / name for name in ("harness.py", "wire.py", "grading/results.py")]
     return b"".join(path.read_bytes() for path in files if path.exists())
 
 
@@ -285,7 +285,7 @@ class SandboxPool:
             MKL_NUM_THREADS="1",
         )
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "gradertests.sandbox"],
+            [sys.executable, "-m", "gradertests.grading.sandbox"],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
@@ -664,7 +664,7 @@ def grade(
 
     With ``per_student_seeds`` and a course secret (:func:`course_secret`), every
     student's hidden inputs are their own. Raises :class:`NotIsolated` when the sandbox
-    cannot isolate student code on this machine (see :mod:`gradertests.isolation`),
+    cannot isolate student code on this machine (see :mod:`gradertests.grading.isolation`),
     unless ``unisolated_ok``.
     """
     course = Course(course_root)
@@ -718,7 +718,7 @@ def grade(
             fresh = [job.student for job in graded if job.assignment == assignment]
             _generate_feedback(course, config, assignment, fresh, jobs)
     _export_grades(course, config)
-    from gradertests.report import write_report
+    from gradertests.grading.report import write_report
 
     for assignment in assignments:
         write_report(course, assignment, records[assignment])
@@ -818,7 +818,7 @@ def _view(course: Course, limits: Limits) -> tuple[dict, list[str]]:
     import sysconfig
 
     import graspkit
-    from gradertests.isolation import SYSTEM_FOLDERS, View
+    from gradertests.grading.isolation import SYSTEM_FOLDERS, View
 
     private = [REPO_ROOT.resolve(), course.root.resolve()]
     paths = [sys.prefix, sys.base_prefix, *site.getsitepackages()]
@@ -1006,7 +1006,7 @@ def _probe(pool: SandboxPool, scratch: Path, base: dict) -> list[str] | None:
 
 def _check_isolation(protections: list[str], unisolated_ok: bool) -> None:
     """Say which protections are in force; refuse to grade without isolation unless told."""
-    from gradertests.isolation import PROTECTIONS
+    from gradertests.grading.isolation import PROTECTIONS
 
     print("make grade: student code runs with these protections:", file=sys.stderr)
     for name in protections:

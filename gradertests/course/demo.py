@@ -14,9 +14,9 @@ from pathlib import Path
 
 import nbformat
 
-from gradertests.course import REPO_ROOT, CellScore, Course, present_assignments
+from gradertests.course.layout import REPO_ROOT, CellScore, Course, present_assignments
+from gradertests.course.submissions import build_submission, graded_test_cells
 from gradertests.fixtures import sample_class
-from gradertests.submissions import build_submission, graded_test_cells
 
 __all__ = ["grade_class", "score_table", "main"]
 
@@ -60,7 +60,7 @@ def score_table(scores: dict[str, dict[str, dict[str, CellScore]]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Command-line entry point: ``python -m gradertests.demo``."""
+    """Command-line entry point: ``python -m gradertests.course.demo``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
     parser.add_argument(

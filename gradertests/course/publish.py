@@ -26,8 +26,8 @@ from pathlib import Path
 import nbformat
 from nbgrader.utils import parse_utc
 
-from gradertests.course import REPO_ROOT, Course, _Config, notebook_path
-from gradertests.release import is_generated
+from gradertests.course.layout import REPO_ROOT, Course, _Config, notebook_path
+from gradertests.course.release import is_generated
 
 __all__ = ["PublishRefused", "course_config", "answers_given_away", "check_publishable", "main"]
 
@@ -121,7 +121,7 @@ def publish(assignment: str, now: datetime | None = None, course: Path = REPO_RO
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point: ``python -m gradertests.publish ASSIGNMENT``."""
+    """Command-line entry point: ``python -m gradertests.course.publish ASSIGNMENT``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("assignment")
     parser.add_argument("--course", type=Path, default=REPO_ROOT)

@@ -2,7 +2,7 @@
 
 The model answers are the solution notebook's own ``min_norm_contact_forces`` and
 ``is_force_closure`` (its setup cell and solution cells, run in a fresh namespace as
-:func:`gradertests.submissions.answer_namespace` does), judged as the hidden checks
+:func:`gradertests.course.submissions.answer_namespace` does), judged as the hidden checks
 judge them, together with the reference computations the checks rely on. Two runs:
 
 - **contact forces**: ``k`` soft fingers (3 or 4, alternately) at random points of the
@@ -21,7 +21,7 @@ judge them, together with the reference computations the checks rely on. Two run
 ``--compare-default`` also runs the contact-force model with cvxpy's default solver
 (the solution's source with its ``solver=cp.CLARABEL`` removed) on the same problems.
 
-Run ``python -m gradertests.bench_contact_solvers`` (10,000 problems of each kind by
+Run ``python -m gradertests.bench.contact_solvers`` (10,000 problems of each kind by
 default; ``--problems N`` for fewer). It prints one line per run and exits non-zero if
 a model answer or the reference failed. Not part of ``make test``.
 """
@@ -40,11 +40,11 @@ import nbformat
 import numpy as np
 
 from gradertests.contact_forces import CUBE, _force_case, judge_forces
-from gradertests.course import REPO_ROOT
+from gradertests.course.layout import REPO_ROOT
+from gradertests.course.submissions import answer_namespace, solution_answers
 from gradertests.harness import Outcome, as_result, as_verdict
 from gradertests.reference.contact_forces import clear_closure, grasp_map
 from gradertests.reference.friction_cones import soft_finger_edges
-from gradertests.submissions import answer_namespace, solution_answers
 from graspkit.checks import quiet
 from graspkit.contacts import random_box_contact_frame
 

@@ -1,0 +1,1 @@
+"""Course tools: the layout, release, publish, lectures, demo and Lab."""

@@ -1,0 +1,1 @@
+"""The Gradescope autograder: the bundle and its runner."""

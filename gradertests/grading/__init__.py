@@ -1,0 +1,1 @@
+"""The grading engine: `make grade`, its sandbox, feedback and report."""
