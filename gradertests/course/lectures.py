@@ -29,6 +29,7 @@ renderer is loaded).
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import re
 import time
@@ -43,6 +44,7 @@ from nbgrader.preprocessors import ClearHiddenTests
 from traitlets import Integer, Unicode
 
 from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
+from gradertests.course.markers import Markers, markers, strip_rubric
 from gradertests.course.offline_math import ship_mathjax
 from gradertests.grading.feedback import TEMPLATES
 
@@ -67,7 +69,6 @@ TEMPLATE_NAME = "graspkit_lecture"
 SITE_TITLE = "graspkit lectures"
 # A notebook links the copy of the conventions beside it; the site has it as a page.
 PAGES_OF_FILES = {"conventions.md": "conventions.html"}
-RUBRIC = re.compile(r"^---[ \t]*\n\*\*Rubric.*\Z", re.M | re.S)
 
 
 def _nbgrader(cell: nbformat.NotebookNode) -> dict:
@@ -98,20 +99,18 @@ class DropEmptyTestCells(Preprocessor):
 
 
 class ShowSolutions(Preprocessor):
-    """Keep the solution code of answer cells and remove the solution marker lines."""
+    """Keep the solution code of answer cells and remove the solution marker lines.
 
-    begin = Unicode("### BEGIN SOLUTION", help="The line that opens a solution region.").tag(
-        config=True
-    )
-    end = Unicode("### END SOLUTION", help="The line that closes a solution region.").tag(
-        config=True
-    )
+    The markers are nbgrader's ``ClearSolutions`` delimiters (:mod:`gradertests.course.markers`).
+    """
+
+    @functools.cached_property
+    def _markers(self) -> Markers:
+        return markers(self.config)
 
     def preprocess_cell(self, cell, resources, index):
         """Drop the marker lines of one cell; everything between them stays."""
-        markers = (self.begin, self.end)
-        lines = cell.source.split("\n")
-        cell.source = "\n".join(line for line in lines if line.strip() not in markers)
+        cell.source = self._markers.without_solution_markers(cell.source)
         return cell, resources
 
 
@@ -121,7 +120,7 @@ class ClearRubrics(Preprocessor):
     def preprocess_cell(self, cell, resources, index):
         """Keep the model answer of a manually graded markdown cell, drop its rubric."""
         if cell.cell_type == "markdown" and _nbgrader(cell).get("solution"):
-            cell.source = RUBRIC.sub("", cell.source).rstrip()
+            cell.source = strip_rubric(cell.source)
         return cell, resources
 
 

@@ -10,12 +10,13 @@ time, so fixtures never go stale when an assignment's text changes.
 from __future__ import annotations
 
 import copy
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import nbformat
+
+from gradertests.course.markers import grade_id, is_answer_cell, markers, strip_rubric
 
 __all__ = [
     "Submission",
@@ -24,9 +25,6 @@ __all__ = [
     "build_submission",
     "answer_namespace",
 ]
-
-_MARKER = re.compile(r"^\s*### (BEGIN|END) SOLUTION\s*$")
-_RUBRIC = re.compile(r"^\s*---\s*$\n^\*\*Rubric", re.M)
 
 
 @dataclass(frozen=True)
@@ -55,12 +53,8 @@ class Submission:
     hostile: bool = False
 
 
-def _grade_id(cell: nbformat.NotebookNode) -> str | None:
-    return cell.metadata.get("nbgrader", {}).get("grade_id")
-
-
-def _is_answer(cell: nbformat.NotebookNode) -> bool:
-    return bool(cell.metadata.get("nbgrader", {}).get("solution"))
+_grade_id = grade_id
+_is_answer = is_answer_cell
 
 
 def graded_test_cells(notebook: nbformat.NotebookNode) -> frozenset[str]:
@@ -76,15 +70,14 @@ def graded_test_cells(notebook: nbformat.NotebookNode) -> frozenset[str]:
 
 def solution_answers(solution: nbformat.NotebookNode) -> dict[str, str]:
     """The answer of every solution cell: code without the markers, prose without the rubric."""
-    answers = {}
+    answers, delimiters = {}, markers()
     for cell in solution.cells:
         if not _is_answer(cell):
             continue
         if cell.cell_type == "code":
-            lines = [line for line in cell.source.splitlines() if not _MARKER.match(line)]
-            answers[_grade_id(cell)] = "\n".join(lines)
+            answers[_grade_id(cell)] = delimiters.without_solution_markers(cell.source)
         else:
-            answers[_grade_id(cell)] = _RUBRIC.split(cell.source)[0].strip()
+            answers[_grade_id(cell)] = strip_rubric(cell.source).strip()
     return answers
 
 

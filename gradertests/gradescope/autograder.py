@@ -78,7 +78,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gradertests.course.layout import REPO_ROOT, Course, present_assignments
-from gradertests.grading.grade import HIDDEN_CALL, HIDDEN_REGION, Limits, grade
+from gradertests.course.markers import HIDDEN_CALL, markers
+from gradertests.grading.grade import Limits, grade
 
 __all__ = ["Identified", "SubmissionProblem", "build", "identify", "results_for", "run", "main"]
 
@@ -424,8 +425,8 @@ def results_for(
             manual.append(f"{grade_id} ({points:g} points)")
             continue
         source = _source(cell)
-        region = HIDDEN_REGION.search(source)
-        call = HIDDEN_CALL.search(region.group(1).strip()) if region else None
+        region = markers().hidden_region(source)
+        call = HIDDEN_CALL.search(region.strip()) if region else None
         function = call.group(2) if call else grade_id.removeprefix("test_")
         cell_score = scores.get(grade_id)
         max_score = float(cell_score.max_score) if cell_score else points

@@ -8,9 +8,13 @@ whole class.
 
 from __future__ import annotations
 
+import functools
+
 import nbformat
 from nbgrader import utils
 from nbgrader.preprocessors import ClearHiddenTests, NbGraderPreprocessor
+
+from gradertests.course.markers import markers
 
 __all__ = ["DropEmptyNbgraderMetadata", "NoScoresFromOutputs", "ClearHiddenTestsOfTestCells"]
 
@@ -48,13 +52,15 @@ class NoScoresFromOutputs(NbGraderPreprocessor):
     made by the student's function while it ran on the hidden inputs, which they may show.
     """
 
-    hidden_marker = "BEGIN HIDDEN TESTS"
+    @functools.cached_property
+    def _begin_hidden(self) -> str:
+        return markers(self.config).begin_hidden
 
     def preprocess_cell(self, cell, resources, cell_index):
         """Turn results into displays in test cells; drop displays in hidden-test cells."""
         if cell.cell_type != "code" or not _is_test_cell(cell):
             return cell, resources
-        hidden = self.hidden_marker in cell.source
+        hidden = self._begin_hidden in cell.source
         outputs = []
         for output in cell.outputs:
             if output.output_type in {"execute_result", "display_data"}:
