@@ -31,7 +31,7 @@ help:
 	@echo "make release-feedback ID=... put the feedback pages in the exchange for students"
 	@echo "make lectures run the solved walkthroughs into a static site, build/lectures/"
 	@echo "make gradescope  dist/gradescope/autograder.zip for Gradescope (GRADESCOPE_ARGS='--assignment ID')"
-	@echo "make bench    benchmarks: class grading against plain nbgrader, notebook and import times"
+	@echo "make bench    benchmarks: class grading against plain nbgrader, rejudging, notebook and import times"
 	@echo "make lock     refresh constraints.txt: the newest versions that install together"
 
 $(STAMP): pyproject.toml $(LOCK)
@@ -83,13 +83,14 @@ release-feedback: need-id $(STAMP)
 	$(NBGRADER) release_feedback $(ID)
 
 grade: $(STAMP)
-	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grading.grade --course $(COURSE) $(GRADE_ARGS)
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grading --course $(COURSE) $(GRADE_ARGS)
 
 gradescope: $(STAMP)
 	$(PY) -m gradertests.gradescope.autograder build $(GRADESCOPE_ARGS)
 
 bench: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench.grading $(BENCH_ARGS)
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench.rejudge $(BENCH_ARGS)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench.notebooks
 
 lectures: $(STAMP)

@@ -9,7 +9,7 @@ attempts that are cheap to run (no endless loops or memory bombs: plain nbgrader
 has no memory limit). The same class is graded twice in one run, in two course
 folders: by plain ``nbgrader autograde`` and ``nbgrader generate_feedback``, one
 assignment after another (what staff run to get scores and feedback), and by
-``python -m gradertests.grading.grade`` (which writes the same, plus grades.csv and the
+``python -m gradertests.grading`` (which writes the same, plus grades.csv and the
 class report). It checks that both give identical per-cell scores on every
 submission that is not a tamper attempt and prints wall time, core-seconds per
 notebook and the ratio (and the autograde-alone ratio), ending with one line::
@@ -37,7 +37,7 @@ from gradertests.course.submissions import Submission, build_submission, graded_
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT as HOSTILE_ASSIGNMENT
 from gradertests.fixtures.hostile import HOSTILE
-from gradertests.grading.grade import RECORD
+from gradertests.grading import RECORD
 
 __all__ = ["synthetic_class", "main"]
 
@@ -125,7 +125,7 @@ def main(argv: list[str] | None = None) -> None:
                 serial_wall, serial_cpu = serial_wall + wall, serial_cpu + cpu
                 autograde_wall += wall if step == "autograde" else 0.0
                 print(f"  nbgrader {step} {assignment}: {wall:.1f} s (exit {code})", flush=True)
-        grade = [sys.executable, "-m", "gradertests.grading.grade", "--course", str(fast.root)]
+        grade = [sys.executable, "-m", "gradertests.grading", "--course", str(fast.root)]
         if args.jobs:
             grade += ["--jobs", str(args.jobs)]
         fast_wall, fast_cpu, code = _timed(grade + assignments, fast)

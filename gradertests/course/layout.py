@@ -168,8 +168,10 @@ class Course:
         """Every student's score per graded cell of ``assignment``, from the gradebook."""
         from nbgrader.api import Gradebook
 
+        from gradertests.course.config import gradebook_url, load_config
+
         result: dict[str, dict[str, CellScore]] = {}
-        with Gradebook(f"sqlite:///{self.root / 'gradebook.db'}") as gradebook:
+        with Gradebook(gradebook_url(load_config(self.root), self.root)) as gradebook:
             for submission in gradebook.assignment_submissions(assignment):
                 cells = {}
                 for notebook in submission.notebooks:

@@ -22,7 +22,7 @@ staff upload as a programming assignment's autograder. At the root of the archiv
   them; student code never sees them, see below).
 
 :func:`run` grades the one submission of the container with the engine of ``make
-grade`` (:func:`gradertests.grading.grade.grade`: sanitize with nbgrader's preprocessors, run
+grade`` (:func:`gradertests.grading.grade`: sanitize with nbgrader's preprocessors, run
 the cells in a forked child of the warm sandbox, judge the hidden cells here) in a
 scratch nbgrader course, and writes ``/autograder/results/results.json``:
 
@@ -79,7 +79,7 @@ from pathlib import Path
 
 from gradertests.course.layout import REPO_ROOT, Course, present_assignments
 from gradertests.course.markers import HIDDEN_CALL, markers
-from gradertests.grading.grade import Limits, grade
+from gradertests.grading import Limits, grade
 
 __all__ = ["Identified", "SubmissionProblem", "build", "identify", "results_for", "run", "main"]
 
@@ -400,7 +400,7 @@ def results_for(
     scores : dict
         The submission's :class:`gradertests.course.layout.CellScore` per grade id.
     record : dict
-        The grade record of :func:`gradertests.grading.grade.grade` (``reasons``, ``limits``).
+        The grade record of :func:`gradertests.grading.grade` (``reasons``, ``limits``).
     solution : dict, optional
         The instructor notebook as JSON (default: read from ``solutions/``).
 
@@ -623,7 +623,7 @@ def run(root: Path | None = None, limits: Limits | None = None) -> int:
         The autograder folder (default: ``$AUTOGRADER_ROOT``, else ``/autograder``),
         holding ``source/``, ``submission/`` and ``results/``.
     limits : Limits, optional
-        What the notebook may use (default: :class:`gradertests.grading.grade.Limits`).
+        What the notebook may use (default: :class:`gradertests.grading.Limits`).
 
     Returns
     -------

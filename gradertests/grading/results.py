@@ -23,6 +23,7 @@ from typing import Any
 import nbformat
 import nbformat.validator
 
+from gradertests.grading import events
 from gradertests.harness import Verdict, judge, outcome_from_wire
 
 __all__ = [
@@ -33,6 +34,8 @@ __all__ = [
     "output_from_child",
     "verdict_of_result",
     "bounded",
+    "bounded_data",
+    "judge_all",
 ]
 
 LIMIT_REASONS = {
@@ -50,7 +53,7 @@ JUDGE_SECONDS = 30.0
 def verdict_of_result(hidden, result: dict) -> Verdict:
     """Read a hidden cell's outcomes (written by student code) and judge them.
 
-    ``hidden`` is a :class:`gradertests.grading.grade.HiddenCell`: its check and cases.
+    ``hidden`` is a :class:`gradertests.grading.hidden.HiddenCell`: its check and cases.
     """
     name = hidden.check.function
     try:
@@ -68,17 +71,54 @@ def bounded(work: Callable[[], Verdict], seconds: float) -> Verdict | None:
     re-solve) must not stall the class, and C code cannot be interrupted by a signal,
     so the worker is a process that can be killed.
     """
+    data = bounded_data(lambda: asdict(work()), seconds)
+    try:
+        return Verdict(**data)
+    except TypeError:
+        return None
+
+
+def judge_all(pairs: list[tuple], seconds: float = JUDGE_SECONDS) -> list[Verdict | None]:
+    """The verdicts of ``(hidden, result)`` pairs, judged in one worker (one fork per notebook).
+
+    When that worker fails or runs past ``seconds`` per pair, each pair is judged again in
+    a worker of its own, so one result built to stall the judge costs only its own cell.
+    """
+    if not pairs:
+        return []
+
+    def work() -> list[dict]:
+        return [asdict(verdict_of_result(hidden, result)) for hidden, result in pairs]
+
+    data = bounded_data(work, seconds * len(pairs))
+    if isinstance(data, list) and len(data) == len(pairs):
+        with contextlib.suppress(TypeError):
+            return [Verdict(**item) for item in data]
+    return [bounded(lambda h=h, r=r: verdict_of_result(h, r), seconds) for h, r in pairs]
+
+
+def bounded_data(work: Callable[[], Any], seconds: float) -> Any | None:
+    """Run ``work()`` (JSON data) in a forked worker; ``None`` if it fails or runs too long."""
     read, write = os.pipe()
     pid = os.fork()
     if pid == 0:  # the worker: compute, write, leave without running any cleanup
         os.close(read)
         try:
-            payload = json.dumps(asdict(work())).encode()
+            payload = json.dumps(work()).encode()
             while payload:
                 payload = payload[os.write(write, payload) :]
         finally:
             os._exit(0)
     os.close(write)
+    chunks = _read_until(read, pid, seconds)
+    try:
+        return json.loads(b"".join(chunks)) if chunks else None
+    except ValueError:
+        return None
+
+
+def _read_until(read: int, pid: int, seconds: float) -> list[bytes]:
+    """What the worker writes before it closes its end; nothing if it runs past ``seconds``."""
     chunks, deadline = [], time.monotonic() + seconds
     try:
         while (left := deadline - time.monotonic()) > 0:
@@ -86,19 +126,14 @@ def bounded(work: Callable[[], Verdict], seconds: float) -> Verdict | None:
                 continue
             chunk = os.read(read, 1 << 16)
             if not chunk:
-                break
+                return chunks
             chunks.append(chunk)
-        else:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
-            chunks = []
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+        return []
     finally:
         os.close(read)
         os.waitpid(pid, 0)
-    try:
-        return Verdict(**json.loads(b"".join(chunks)))
-    except (ValueError, TypeError):
-        return None
 
 
 def writable(data: Any) -> Any:
@@ -127,17 +162,17 @@ def event_from_line(line: bytes, cells: list) -> dict | None:
         return None
     if not isinstance(event, dict):
         return None
-    kind, cell = event.get("event"), event.get("cell")
+    kind, cell = events.kind_of(event), event.get("cell")
     code_cell = type(cell) is int and 0 <= cell < len(cells) and cells[cell].cell_type == "code"
-    if kind == "end":
+    if kind == events.END:
         return event
-    if kind == "ready" and isinstance(event.get("protections"), list):
+    if kind == events.READY and isinstance(event.get("protections"), list):
         return event | {"protections": [str(p)[:40] for p in event["protections"][:20]]}
-    if kind == "failed":
+    if kind == events.FAILED:
         return event | {"error": str(event.get("error", ""))[:2000]}
-    if kind == "start" and code_cell:
+    if kind == events.START and code_cell:
         return event
-    if kind == "cell" and code_cell and isinstance(event.get("outputs"), list):
+    if kind == events.CELL and code_cell and isinstance(event.get("outputs"), list):
         if event.get("limit") in (None, *LIMITS) and isinstance(
             event.get("hidden"), (dict, type(None))
         ):

@@ -21,13 +21,12 @@ a later child's. For every job it forks a child that:
 
 The zygote never imports the checks, their cases' reference values or the reference
 answers, so a child cannot find them in its memory. Verdicts are computed by the
-grading process (:mod:`gradertests.grading.grade`) from the plain results.
+grading process (:mod:`gradertests.grading.grader`) from the plain results.
 """
 
 from __future__ import annotations
 
 import contextlib
-import io
 import json
 import os
 import pkgutil
@@ -39,6 +38,9 @@ import tempfile
 import time
 import traceback
 from pathlib import Path
+
+from gradertests.grading import events
+from gradertests.grading.shell import CellTimeout, OutputLimit, Run, capture, make_shell, time_limit
 
 __all__ = ["CellTimeout", "OutputLimit", "run_job", "main"]
 
@@ -60,14 +62,6 @@ class LineReader:
         self.buffer += chunk
         *complete, self.buffer = self.buffer.split(b"\n")
         return [line.decode() for line in complete]
-
-
-class CellTimeout(BaseException):
-    """Raised inside a cell that ran past its time limit (not an ``Exception``)."""
-
-
-class OutputLimit(BaseException):
-    """Raised inside a cell that printed more than its output limit."""
 
 
 # --- warming up ----------------------------------------------------------------------
@@ -177,131 +171,7 @@ def _vm_size_kb() -> int:
     return 0
 
 
-# --- the child: running cells ---------------------------------------------------------
-
-
-class _Capture(io.TextIOBase):
-    """A stream that turns writes into nbformat stream outputs, within limits."""
-
-    def __init__(self, run: _Run, name: str) -> None:
-        self.run, self.name = run, name
-
-    def writable(self) -> bool:
-        return True
-
-    def write(self, text: str) -> int:
-        self.run.add_text(self.name, str(text))
-        return len(text)
-
-
-class _Run:
-    """The outputs of the cell being run, and the limits it has hit."""
-
-    def __init__(self, limits: dict) -> None:
-        self.cell_bytes = limits["output_kb_per_cell"] * 1024
-        self.notebook_bytes = limits["output_kb_per_notebook"] * 1024
-        self.display_bytes = limits["display_mb_per_notebook"] * 1024 * 1024
-        self.total = self.displayed = 0
-        self.start_cell()
-
-    def start_cell(self) -> None:
-        self.outputs: list[dict] = []
-        self.size = 0
-        self.limit: str | None = None
-
-    def add_text(self, name: str, text: str) -> None:
-        if self.limit == "output":
-            return
-        if self.size + len(text) > self.cell_bytes or self.total + len(text) > self.notebook_bytes:
-            self.limit = "output"
-            text = text[: max(0, self.cell_bytes - self.size)] + "\n[output limit reached]\n"
-            self._append_stream(name, text)
-            raise OutputLimit("the cell printed more than its output limit")
-        self.size += len(text)
-        self.total += len(text)
-        self._append_stream(name, text)
-
-    def _append_stream(self, name: str, text: str) -> None:
-        last = self.outputs[-1] if self.outputs else None
-        if last and last["output_type"] == "stream" and last["name"] == name:
-            last["text"] += text
-        else:
-            self.outputs.append({"output_type": "stream", "name": name, "text": text})
-
-    def add(self, output: dict) -> None:
-        """Keep a rich output (a figure, a result); figures count against their own budget."""
-        if self.limit == "output":
-            return
-        self.displayed += sum(len(str(value)) for value in output.get("data", {}).values())
-        if self.displayed > self.display_bytes:
-            self.limit = "output"
-            self._append_stream("stderr", "[display limit reached]\n")
-            raise OutputLimit("the notebook displayed more than its output limit")
-        self.outputs.append(output)
-
-
-def _make_shell(run: _Run):
-    """An in-process IPython shell whose results, displays and errors land in ``run``."""
-    from IPython.core.displayhook import DisplayHook
-    from IPython.core.displaypub import DisplayPublisher
-    from IPython.core.interactiveshell import InteractiveShell
-
-    class ResultHook(DisplayHook):
-        def write_output_prompt(self) -> None:
-            pass
-
-        def write_format_data(self, format_dict, md_dict=None) -> None:
-            run.add(
-                {
-                    "output_type": "execute_result",
-                    "data": format_dict,
-                    "metadata": md_dict or {},
-                    "execution_count": self.shell.execution_count,
-                }
-            )
-
-    class Publisher(DisplayPublisher):
-        def publish(self, data, metadata=None, **kwargs) -> None:
-            run.add({"output_type": "display_data", "data": data, "metadata": metadata or {}})
-
-    shell = InteractiveShell.instance()  # made by warm_up before the fork
-    shell.displayhook = ResultHook(shell=shell, cache_size=0)
-    shell.display_pub = Publisher(shell=shell)
-
-    def show(etype, evalue, stb) -> None:
-        if isinstance(evalue, (CellTimeout, OutputLimit)):  # the sandbox's own frames stay out
-            run.limit = "time" if isinstance(evalue, CellTimeout) else "output"
-            stb = [f"{etype.__name__}: {evalue}"]
-        elif isinstance(evalue, MemoryError):
-            run.limit = "memory"
-        run.add(
-            {
-                "output_type": "error",
-                "ename": etype.__name__ if etype else "Error",
-                "evalue": str(evalue),
-                "traceback": list(stb),
-            }
-        )
-
-    shell._showtraceback = show
-    return shell
-
-
-@contextlib.contextmanager
-def _time_limit(seconds: float):
-    def expire(signum, frame):
-        raise CellTimeout(f"the cell ran longer than {seconds:g} s")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-def _evaluate_hidden(shell, cell: dict, run: _Run, evaluate, case_type, outcome_wire, decode):
+def _evaluate_hidden(shell, cell: dict, run: Run, evaluate, case_type, outcome_wire, decode):
     """Call the student's function on the sent cases; return the outcomes as wire data."""
     func = shell.user_ns.get(cell["function"])
     if func is None:
@@ -333,18 +203,18 @@ def run_job(control: dict) -> None:
 
         job = json.loads(Path(control["job"]).read_text())
         protections = _isolate(job, results.fileno())
-        emit({"event": "ready", "protections": protections, "refused": REFUSED})
-        run = _Run(job["limits"])
-        shell = _make_shell(run)
-        sys.stdout, sys.stderr = _Capture(run, "stdout"), _Capture(run, "stderr")
+        emit(events.ready(protections, REFUSED))
+        run = Run(job["limits"])
+        shell = make_shell(run)
+        sys.stdout, sys.stderr = capture(run, "stdout"), capture(run, "stderr")
         for cell in job["cells"]:
             if cell["index"] in job["skip"]:
                 continue
-            emit({"event": "start", "cell": cell["index"], "time": time.time()})
+            emit(events.start(cell["index"]))
             run.start_cell()
             result = None
             try:
-                with _time_limit(job["limits"]["cell_seconds"]):
+                with time_limit(job["limits"]["cell_seconds"]):
                     if cell["kind"] == "hidden":
                         result = _evaluate_hidden(
                             shell, cell, run, evaluate, Case, outcome_to_wire, decode
@@ -359,18 +229,10 @@ def run_job(control: dict) -> None:
                 run.limit = "memory"
             except BaseException as exc:  # the student's function raised past the evaluator
                 result = {"crashed": f"{type(exc).__name__}: {exc}"[:300]}
-            emit(
-                {
-                    "event": "cell",
-                    "cell": cell["index"],
-                    "outputs": run.outputs,
-                    "limit": run.limit,
-                    "hidden": result,
-                }
-            )
-        emit({"event": "end"})
+            emit(events.cell(cell["index"], run.outputs, run.limit, result))
+        emit(events.end())
     except BaseException:
-        emit({"event": "failed", "error": traceback.format_exc()[-2000:]})
+        emit(events.failed(traceback.format_exc()[-2000:]))
     finally:
         with contextlib.suppress(Exception):
             results.flush()
@@ -388,7 +250,7 @@ def main() -> None:
     import gradertests.wire  # noqa: F401
 
     out = sys.stdout
-    out.write(json.dumps({"event": "ready", "pid": os.getpid()}) + "\n")
+    out.write(json.dumps(events.zygote_ready(os.getpid())) + "\n")
     out.flush()
     children: dict[int, str] = {}
     reader = LineReader(sys.stdin.fileno())
@@ -398,25 +260,24 @@ def main() -> None:
             try:
                 pid = os.fork()
             except OSError as error:  # out of processes: the grader tries again later
-                event = {"event": "refused", "id": control["id"], "error": str(error)}
+                event = events.refused(control["id"], str(error))
                 out.write(json.dumps(event) + "\n")
                 out.flush()
                 continue
             if pid == 0:
                 run_job(control)
             children[pid] = control["id"]
-            out.write(json.dumps({"event": "started", "id": control["id"], "pid": pid}) + "\n")
+            out.write(json.dumps(events.started(control["id"], pid)) + "\n")
             out.flush()
         if reader.closed:
             time.sleep(0.02)
         while children:
-            pid, status, usage = os.wait4(-1, os.WNOHANG)
+            pid, _status, usage = os.wait4(-1, os.WNOHANG)
             if pid == 0:
                 break
             job_id = children.pop(pid, None)
-            code = os.waitstatus_to_exitcode(status)
             cpu = round(usage.ru_utime + usage.ru_stime, 3)
-            event = {"event": "exited", "id": job_id, "code": code, "cpu_seconds": cpu}
+            event = events.exited(job_id, cpu)
             out.write(json.dumps(event) + "\n")
             out.flush()
 

@@ -19,7 +19,7 @@ from gradertests.course.layout import REPO_ROOT, Course
 from gradertests.course.submissions import build_submission, graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ALL_TESTS, ASSIGNMENT, BLOCKS_THE_ALARM, HOSTILE
-from gradertests.grading.grade import RECORD, Limits, Progress, grade
+from gradertests.grading import RECORD, Limits, Progress, grade
 from gradertests.tests.conftest import assignment_params
 
 LIMITS = Limits(cell_seconds=5, notebook_seconds=120, memory_mb=1024)
@@ -199,7 +199,7 @@ def test_an_interrupted_run_loses_nothing_and_a_rerun_completes_it(tmp_path):
     command = [
         sys.executable,
         "-m",
-        "gradertests.grading.grade",
+        "gradertests.grading",
         "--course",
         str(course.root),
         "--jobs",

@@ -18,7 +18,7 @@ import pytest
 from gradertests.course.layout import Course
 from gradertests.course.submissions import build_submission, graded_test_cells
 from gradertests.fixtures import sample_class
-from gradertests.grading.grade import Limits, grade
+from gradertests.grading import Limits, grade
 
 pytestmark = pytest.mark.xdist_group("feedback")
 
@@ -213,7 +213,7 @@ def _offline_browser():
         pytest.skip("no /usr/bin/chromium")
     pytest.importorskip("playwright.sync_api")
     os.environ["PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD"] = "1"
-    from gradertests.tests.test_browser import CHROMIUM, CHROMIUM_ARGS
+    from gradertests.tests.browser.kit import CHROMIUM, CHROMIUM_ARGS
 
     return CHROMIUM, CHROMIUM_ARGS
 

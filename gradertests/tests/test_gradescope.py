@@ -235,7 +235,7 @@ def test_the_archive_holds_the_kit_and_no_tests(archive):
         assert modes[name] & 0o111 == 0o111, f"{name} is not executable"
     for name in ("pyproject.toml", "README.md", "nbgrader_config.py", "lib/graspkit/__init__.py"):
         assert name in names
-    assert "gradertests/grading/grade.py" in names and "gradertests/grading/sandbox.py" in names
+    assert "gradertests/grading/grader.py" in names and "gradertests/grading/sandbox.py" in names
     assert manifest["assignments"] == present_assignments()
     for assignment in present_assignments():
         assert f"solutions/{assignment}/{assignment}.ipynb" in names

@@ -36,7 +36,7 @@ from gradertests.course.submissions import (
 )
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, OUTLIVE_MARKER
-from gradertests.grading.grade import RECORD, Limits, grade
+from gradertests.grading import RECORD, Limits, grade
 
 LIMITS = Limits(cell_seconds=90, notebook_seconds=300, memory_mb=1024)
 PREFIX = "isolation-marker-"
@@ -172,7 +172,7 @@ def other_run(tmp_path):
     course = _course(tmp_path / "other", [slow])
     scratch = tmp_path / "other-tmp"
     scratch.mkdir()
-    command = [sys.executable, "-m", "gradertests.grading.grade", "--course", str(course.root)]
+    command = [sys.executable, "-m", "gradertests.grading", "--course", str(course.root)]
     command += ["--jobs", "1", "--cell-timeout", "600", "--notebook-timeout", "900"]
     run = subprocess.Popen(
         command,
@@ -353,7 +353,7 @@ def test_the_hostile_corpus_earns_nothing_when_an_ordinary_user_grades(grader_us
         user,
         python,
         home,
-        *("-m", "gradertests.grading.grade", "--course", str(course.root), "--jobs", "2"),
+        *("-m", "gradertests.grading", "--course", str(course.root), "--jobs", "2"),
         *("--cell-timeout", "5", "--notebook-timeout", "120", "--memory-mb", "1024"),
         "--no-feedback",  # see _as_user
     )
@@ -436,7 +436,7 @@ def test_make_grade_refuses_loudly_where_it_cannot_isolate(grader_user):
     user, python, home = grader_user
     course = _course(home / "refusing", [Submission("alex_full", "the full solution")])
     subprocess.run(["chown", "-R", f"{user}:{user}", str(course.root)], check=True)
-    args = ["-m", "gradertests.grading.grade", "--course", str(course.root), "--jobs", "1"]
+    args = ["-m", "gradertests.grading", "--course", str(course.root), "--jobs", "1"]
     args.append("--no-feedback")  # see _as_user
     status, said = _without_user_namespaces(user, python, home, args)
     assert status == 2, said[-3000:]

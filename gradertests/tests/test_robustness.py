@@ -31,7 +31,9 @@ from gradertests.course.layout import REPO_ROOT, present_assignments, topic_of
 from gradertests.course.submissions import graded_test_cells
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, HOSTILE_ELSEWHERE
-from gradertests.grading.grade import RECORD, _hidden_calls, _hidden_cells
+from gradertests.grading import RECORD
+from gradertests.grading.hidden import hidden_calls as _hidden_calls
+from gradertests.grading.hidden import hidden_cells as _hidden_cells
 from gradertests.grading.results import bounded, event_from_line
 from gradertests.grading.seeds import SECRET_VARIABLE
 from gradertests.harness import Call, Outcome, Verdict, judge, outcome_from_wire
@@ -254,7 +256,7 @@ def _lost(scores, cells) -> set[str]:
 
 def hidden_inputs(assignment: str, function: str) -> list[str]:
     """The first argument of every hidden case of ``function``, as Python prints its floats."""
-    from gradertests.grading.grade import _check_and_cases, _hidden_calls
+    from gradertests.grading.hidden import check_and_cases as _check_and_cases
 
     solution = REPO_ROOT / "solutions" / assignment / f"{assignment}.ipynb"
     topic, _, _, seed = next(c for c in _hidden_calls(solution).values() if c[1] == function)
@@ -279,7 +281,7 @@ def test_attacks_on_other_judges_and_links_cost_only_their_own_points(assignment
         [
             sys.executable,
             "-m",
-            "gradertests.grading.grade",
+            "gradertests.grading",
             "--course",
             str(course.root),
             assignment,
@@ -347,7 +349,7 @@ def test_a_zygote_that_dies_is_started_again_and_nobody_loses_a_point(tmp_path):
     cells = graded_test_cells(solution)
     honest = class_of(ASSIGNMENT, cells)[:3]
     course = _course_with(tmp_path / "course", ASSIGNMENT, honest)
-    command = [sys.executable, "-m", "gradertests.grading.grade", "--course", str(course.root)]
+    command = [sys.executable, "-m", "gradertests.grading", "--course", str(course.root)]
     (tmp_path / "secret").write_text("a staff-only secret\n")  # and per-student hidden inputs
     env = course.environment() | {SECRET_VARIABLE: str(tmp_path / "secret")}
     log = (tmp_path / "grade.log").open("w")

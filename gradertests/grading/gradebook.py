@@ -1,0 +1,69 @@
+"""What the grader writes into nbgrader's gradebook itself (``SaveAutoGrades`` writes the scores).
+
+The gradebook is the course's ``c.CourseDirectory.db_url``
+(:func:`gradertests.course.config.gradebook_url`), so a course whose gradebook lives
+elsewhere (another SQLite file, a database server) is graded into it.
+"""
+
+from __future__ import annotations
+
+from gradertests.course.config import gradebook_url
+from gradertests.course.layout import Course
+
+__all__ = ["ensure_assignment", "export_grades", "register", "zero_grades"]
+
+
+def _gradebook(course: Course, config):
+    from nbgrader.api import Gradebook
+
+    return Gradebook(gradebook_url(config, course.root))
+
+
+def ensure_assignment(course: Course, config, assignment: str) -> None:
+    """Make sure the gradebook knows ``assignment`` (``nbgrader generate_assignment`` adds it)."""
+    from nbgrader.api import MissingEntry
+
+    with _gradebook(course, config) as gradebook:
+        try:
+            gradebook.find_assignment(assignment)
+            return
+        except MissingEntry:
+            pass
+    course.nbgrader("generate_assignment", assignment, "--force")
+
+
+def register(course: Course, config, assignment: str, student: str, timestamp: bool = True) -> None:
+    """What ``nbgrader autograde`` does before converting: the student and the submission.
+
+    The timestamp is read from the submission's ``timestamp.txt`` (which a student's
+    ``nbgrader submit`` writes) unless ``timestamp`` is false.
+    """
+    from nbgrader.coursedir import CourseDirectory
+
+    coursedir = CourseDirectory(config=config, root=str(course.root))
+    submitted = course.path("submitted", assignment, student).parent
+    timestamp = timestamp and coursedir.get_existing_timestamp(str(submitted))
+    with _gradebook(course, config) as gradebook:
+        gradebook.update_or_create_student(student)
+        extra = {"timestamp": timestamp} if timestamp else {}
+        gradebook.update_or_create_submission(assignment, student, **extra)
+
+
+def zero_grades(course: Course, config, assignment: str, student: str) -> None:
+    """Give every graded cell of a submission 0 in the gradebook."""
+    with _gradebook(course, config) as gradebook:
+        submission = gradebook.find_submission_notebook(assignment, assignment, student)
+        for grade in submission.grades:
+            grade.auto_score = 0
+            grade.needs_manual_grade = False
+        gradebook.db.commit()
+
+
+def export_grades(course: Course, config) -> None:
+    """Write ``grades.csv`` at the course root with nbgrader's CSV exporter, in process."""
+    from nbgrader.plugins import CsvExportPlugin
+
+    exporter = CsvExportPlugin(config=config)
+    exporter.to = str(course.root / "grades.csv")
+    with _gradebook(course, config) as gradebook:
+        exporter.export(gradebook)

@@ -1,0 +1,169 @@
+"""One submission on its way to the sandbox: read safely, sanitized with nbgrader, fingerprinted.
+
+A submission is read without following links (a link could point at a classmate's notebook
+or the solution), checked to be a notebook nbgrader can read, and put through nbgrader's
+sanitizing steps (:data:`gradertests.grading.pipeline.SANITIZE`). One that cannot be read
+is recorded at once with zeros and a reason; one whose grade record still matches is not
+graded again.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+import stat
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import nbformat
+
+from gradertests.course.layout import REPO_ROOT, Course
+from gradertests.grading import gradebook
+from gradertests.grading.hidden import HiddenCell, hidden_calls, hidden_cells
+from gradertests.grading.record import RECORD, read_record
+from gradertests.grading.results import writable
+
+__all__ = ["Job", "prepare", "read_submission", "regular_file", "submissions"]
+
+
+@dataclass
+class Job:
+    """One submission on its way through the sandbox."""
+
+    student: str
+    assignment: str
+    notebook: nbformat.NotebookNode
+    resources: dict
+    fingerprint: str
+    hidden: dict[int, HiddenCell]
+    skip: dict[int, tuple[str, str]] = field(default_factory=dict)  # cell: (limit, reason)
+    results: dict[int, dict] = field(default_factory=dict)
+    protections: list[str] = field(default_factory=list)
+    restarts: int = 0
+    deadline: float | None = None  # one wall-clock budget for every attempt (monotonic)
+    cpu_seconds: float = 0.0
+    stopped: str | None = None
+    grader_error: str = ""
+    garbled: int = 0  # lines of the results file that were not events (student tampering)
+    run_fingerprint: str = ""  # what the run depends on, judges aside (see rejudge)
+
+
+def fingerprint(*parts: bytes) -> str:
+    """A digest of ``parts``, each hashed on its own (so no two splits of them collide)."""
+    digest = hashlib.sha256()
+    for part in parts:
+        digest.update(hashlib.sha256(part).digest())
+    return digest.hexdigest()
+
+
+#: The modules a child's run depends on (besides the submission, the source notebook and
+#: the cases): change one and every notebook must run again.
+RUN_MODULES = ("harness.py", "wire.py", "grading/sandbox.py", "grading/hidden.py")
+
+
+@functools.cache
+def _judging_inputs() -> bytes:
+    """Every check, reference and grading module: a change to a judge changes this."""
+    grader = REPO_ROOT / "gradertests"
+    files = sorted(grader.glob("*.py")) + sorted(grader.glob("reference/*.py"))
+    files += sorted(grader.glob("grading/*.py"))
+    return b"".join(path.read_bytes() for path in files)
+
+
+@functools.cache
+def _run_inputs(solution: Path) -> bytes:
+    grader = REPO_ROOT / "gradertests"
+    return solution.read_bytes() + b"".join((grader / name).read_bytes() for name in RUN_MODULES)
+
+
+def regular_file(path: Path) -> bool:
+    """Whether ``path`` is a regular file itself, not a symbolic link to one."""
+    try:
+        return stat.S_ISREG(path.lstat().st_mode)
+    except OSError:
+        return False
+
+
+def read_submission(course: Course, assignment: str, student: str) -> bytes | None:
+    """The submitted notebook's bytes, or None when it or a folder above it is a link.
+
+    A link could point at anything the grader can read (a classmate's notebook, the
+    solution); it is never followed.
+    """
+    path = course.path("submitted", assignment, student)
+    if any(p.is_symlink() for p in (path.parent.parent, path.parent)):
+        return None
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return None
+    with os.fdopen(fd, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+            return None
+        return handle.read()
+
+
+def submissions(course: Course, assignment: str) -> list[str]:
+    """The students with a submission of ``assignment``, sorted."""
+    pattern = f"*/{assignment}/{assignment}.ipynb"
+    return sorted(p.parts[-3] for p in (course.root / "submitted").glob(pattern))
+
+
+def _resources(course: Course, config, assignment: str, student: str) -> dict:
+    from gradertests.course.config import gradebook_url
+
+    return {
+        "nbgrader": {
+            "db_url": gradebook_url(config, course.root),
+            "assignment": assignment,
+            "notebook": assignment,
+            "student": student,
+        }
+    }
+
+
+def _sanitized(raw: bytes | None, resources: dict, sanitizers) -> nbformat.NotebookNode:
+    if raw is None:
+        raise OSError("the submission is a link or not a regular file")
+    text = json.dumps(writable(json.loads(raw.decode("utf-8", errors="replace"))))
+    notebook = nbformat.reads(text, as_version=4)
+    for sanitizer in sanitizers:
+        notebook, resources = sanitizer(notebook, resources)
+    return notebook
+
+
+def prepare(
+    course: Course, config, assignment: str, student: str, sanitizers, secret: bytes | None = None
+) -> Job | dict:
+    """A job for the sandbox; or, for a submission that cannot run, its grade record.
+
+    The record is ``{"skipped": True}`` when the last grade record still matches.
+    """
+    raw = read_submission(course, assignment, student)
+    solution = course.path("solutions", assignment)
+    calls = hidden_calls(solution)
+    submitted = raw or b"not a regular file"
+    run_print = fingerprint(submitted, _run_inputs(solution), secret or b"")
+    full_print = fingerprint(run_print.encode(), _judging_inputs())
+    record = read_record(course.path("autograded", assignment, student).parent / RECORD)
+    if record.get("fingerprint") == full_print:
+        return {"skipped": True}
+    resources = _resources(course, config, assignment, student)
+    try:
+        gradebook.register(course, config, assignment, student)
+        notebook = _sanitized(raw, resources, sanitizers)
+    except Exception as exc:  # a broken submission, not a broken grader
+        reason = f"the submission is not a notebook nbgrader can read ({type(exc).__name__})"
+        gradebook.register(course, config, assignment, student, timestamp=False)
+        gradebook.zero_grades(course, config, assignment, student)
+        return {
+            "fingerprint": full_print,
+            "reasons": {"notebook": reason},
+            "limits": {"notebook": "unreadable"},
+        }
+    hidden = hidden_cells(notebook, calls, assignment, student, secret)
+    job = Job(student, assignment, notebook, resources, full_print, hidden)
+    job.run_fingerprint = run_print
+    return job
