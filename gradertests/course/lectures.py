@@ -41,8 +41,9 @@ from nbclient import NotebookClient
 from nbconvert import HTMLExporter
 from nbconvert.preprocessors import Preprocessor
 from nbgrader.preprocessors import ClearHiddenTests
-from traitlets import Integer, Unicode
+from traitlets import Integer, Unicode, default
 
+from gradertests.course.config import load_config
 from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
 from gradertests.course.markers import Markers, markers, strip_rubric
 from gradertests.course.offline_math import ship_mathjax
@@ -131,8 +132,16 @@ class ExecuteInFreshKernel(Preprocessor):
     and without ``MPLBACKEND``, so matplotlib uses the kernel's inline backend.
     """
 
-    timeout = Integer(120, help="Seconds a cell may run.").tag(config=True)
+    timeout = Integer(help="Seconds a cell may run (default: the course's c.Execute.timeout).").tag(
+        config=True
+    )
     kernel_name = Unicode("python3", help="The kernel to run the notebook in.").tag(config=True)
+
+    @default("timeout")
+    def _course_timeout(self) -> int:
+        from nbgrader.preprocessors import Execute
+
+        return Execute(config=load_config(REPO_ROOT)).timeout
 
     def preprocess(self, nb, resources):
         """Execute every cell, store the widget state in the notebook's metadata."""
