@@ -95,10 +95,19 @@ def markers(config=None) -> Markers:
     >>> markers(c).begin_solution
     'BEGIN ANSWER'
     """
+    return _from_config(config) if config is not None else _defaults()
+
+
+@functools.cache
+def _defaults() -> Markers:
+    return _from_config(None)
+
+
+def _from_config(config) -> Markers:
     from nbgrader.preprocessors import ClearHiddenTests, ClearSolutions
 
-    solutions = ClearSolutions(config=config) if config is not None else ClearSolutions()
-    hidden = ClearHiddenTests(config=config) if config is not None else ClearHiddenTests()
+    options = {} if config is None else {"config": config}
+    solutions, hidden = ClearSolutions(**options), ClearHiddenTests(**options)
     return Markers(
         solutions.begin_solution_delimeter,
         solutions.end_solution_delimeter,
