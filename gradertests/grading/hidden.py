@@ -17,7 +17,7 @@ from pathlib import Path
 
 import nbformat
 
-from gradertests.course.markers import HIDDEN_CALL, is_test_cell, markers
+from gradertests.course.markers import HIDDEN_CALL, grade_id, is_test_cell, markers
 from gradertests.grading.seeds import hidden_seed
 from gradertests.harness import Check
 from gradertests.wire import encode
@@ -90,13 +90,14 @@ def hidden_cells(
     """The submission's test cells that the source notebook's hidden calls grade."""
     hidden = {}
     for index, cell in enumerate(notebook.cells):
-        call = calls.get(cell.metadata.get("nbgrader", {}).get("grade_id"))
+        name = grade_id(cell)
+        call = calls.get(name)
         if call is None or not is_test_cell(cell):
             continue
         topic, function, argument, seed = call
         seed = hidden_seed(seed, assignment, student, secret)
         check, cases = check_and_cases(topic, function, seed)
-        hidden[index] = HiddenCell(index, cell.metadata.nbgrader.grade_id, check, argument, cases)
+        hidden[index] = HiddenCell(index, name, check, argument, cases)
     return hidden
 
 
