@@ -77,13 +77,14 @@ class _Grading:
 
     def prepare(self, assignment: str, student: str) -> Job | None:
         """A job for the sandbox, or None when the submission was recorded without running."""
-        prepared = prepare(
-            self.course, self.config, assignment, student, self.sanitizers, self.secret
-        )
+        course, config = self.course, self.config
+        if rejudge.rejudge_submission(
+            course, config, assignment, student, self.secret, self.recorders
+        ):
+            self.rejudged.append((assignment, student))
+            return None
+        prepared = prepare(course, config, assignment, student, self.sanitizers, self.secret)
         if isinstance(prepared, Job):
-            if rejudge.rejudge_job(self.course, self.config, prepared, self.recorders):
-                self.rejudged.append((assignment, student))
-                return None
             return prepared
         if not prepared.get("skipped"):
             write_record(self.course.path("autograded", assignment, student).parent, prepared)

@@ -17,7 +17,8 @@ import sys
 import nbformat
 
 from gradertests.course.layout import Course
-from gradertests.grading.hidden import cases_digest
+from gradertests.course.markers import grade_id
+from gradertests.grading.hidden import cases_digest, hidden_calls, hidden_cells
 from gradertests.grading.record import (
     RECORD,
     hidden_output,
@@ -27,69 +28,90 @@ from gradertests.grading.record import (
     write_autograded,
     write_record,
 )
+from gradertests.grading.submission import Job, fingerprints, resources_for
 
-__all__ = ["rejudge_job", "say_rejudged", "stale_cells"]
+__all__ = ["rejudge_submission", "say_rejudged", "stale_cells"]
 
 
-def stale_cells(job, old: dict) -> list[str]:
-    """The hidden cells of ``job`` that its last run's outcomes cannot judge."""
+def stale_cells(hidden: dict, old: dict) -> list[str]:
+    """The grade ids of the ``hidden`` cells that the grade record ``old`` cannot judge.
+
+    A cell's outcomes judge it only when they were kept and ran on the same inputs.
+    """
     kept = old.get("outcomes", {})
     stale = []
-    for hidden in job.hidden.values():
-        entry = kept.get(hidden.grade_id)
+    for cell in hidden.values():
+        entry = kept.get(cell.grade_id)
         if entry is None:
-            if hidden.grade_id not in old.get("reasons", {}):
-                stale.append(hidden.grade_id)  # it ran, and its outcomes were not kept
+            if cell.grade_id not in old.get("reasons", {}):
+                stale.append(cell.grade_id)  # it ran, and its outcomes were not kept
             continue
-        if entry.get("digest") != cases_digest(hidden):
-            stale.append(hidden.grade_id)
+        if entry.get("digest") != cases_digest(cell):
+            stale.append(cell.grade_id)
     return stale
 
 
-def _judge_again(job, notebook, old: dict) -> dict[str, str]:
+def _judge_again(hidden: dict, notebook, old: dict) -> dict[str, str]:
     """Put fresh verdicts into the hidden cells that ran; return the new reasons."""
     kept = old.get("outcomes", {})
     reasons = dict(old.get("reasons", {}))
-    cells = {cell.metadata.get("nbgrader", {}).get("grade_id"): cell for cell in notebook.cells}
-    tested = [h for h in job.hidden.values() if h.grade_id in kept and h.grade_id in cells]
+    cells = {grade_id(cell): cell for cell in notebook.cells}
+    tested = [h for h in hidden.values() if h.grade_id in kept and h.grade_id in cells]
     triples = [(h, kept[h.grade_id].get("hidden"), kept[h.grade_id].get("limit")) for h in tested]
-    for hidden, verdict in zip(tested, verdicts(triples), strict=True):
-        cells[hidden.grade_id].outputs = hidden_output(verdict)
-        reasons.pop(hidden.grade_id, None)
+    for cell, verdict in zip(tested, verdicts(triples), strict=True):
+        cells[cell.grade_id].outputs = hidden_output(verdict)
+        reasons.pop(cell.grade_id, None)
         if not verdict.passed:
-            reasons[hidden.grade_id] = verdict.reason
+            reasons[cell.grade_id] = verdict.reason
     return reasons
 
 
-def rejudge_job(course: Course, config, job, recorders: list) -> bool:
-    """Judge ``job`` again from its last grade record when its run would not change.
-
-    Returns whether it was done; when it was not, the notebook must run. Cells whose cases
-    changed are named on stderr.
-    """
-    folder = course.path("autograded", job.assignment, job.student).parent
+def _rejudgeable(course: Course, assignment: str, student: str, secret) -> tuple | None:
+    """The last grade record and the fingerprint to give it, when the run would not change."""
+    _, run_print, full_print = fingerprints(course, assignment, student, secret)
+    folder = course.path("autograded", assignment, student).parent
     old = read_record(folder / RECORD)
-    autograded = folder / f"{job.assignment}.ipynb"
-    if not job.run_fingerprint or old.get("run_fingerprint") != job.run_fingerprint:
+    fresh = old.get("fingerprint") == full_print
+    if fresh or not old.get("run_fingerprint") or old["run_fingerprint"] != run_print:
+        return None
+    if "outcomes" not in old or not (folder / f"{assignment}.ipynb").exists():
+        return None
+    return old, full_print
+
+
+def rejudge_submission(
+    course: Course, config, assignment: str, student: str, secret, recorders: list
+) -> bool:
+    """Judge a submission again from its grade record when its run would not change.
+
+    Returns whether it was done; when it was not, the submission goes the usual way (it is
+    still graded, or must run). Cells whose cases changed are named on stderr.
+    """
+    found = _rejudgeable(course, assignment, student, secret)
+    if found is None:
         return False
-    if "outcomes" not in old or not autograded.exists():
-        return False
-    stale = stale_cells(job, old)
+    old, full_print = found
+    autograded = course.path("autograded", assignment, student)
+    notebook = nbformat.read(autograded, as_version=4)
+    calls = hidden_calls(course.path("solutions", assignment))
+    hidden = hidden_cells(notebook, calls, assignment, student, secret)
+    stale = stale_cells(hidden, old)
     if stale:
         print(
-            f"make grade: {job.assignment}/{job.student}: the cases of {', '.join(stale)} "
+            f"make grade: {assignment}/{student}: the cases of {', '.join(stale)} "
             "changed; running the notebook again",
             file=sys.stderr,
         )
         return False
-    notebook = nbformat.read(autograded, as_version=4)
-    reasons = _judge_again(job, notebook, old)
+    reasons = _judge_again(hidden, notebook, old)
+    resources = resources_for(course, config, assignment, student)
+    job = Job(student, assignment, notebook, resources, full_print, hidden)
     notebook, unscorable = save_scores(course, config, job, notebook, recorders)
     write_autograded(course, job, notebook)
-    entry = old | {"fingerprint": job.fingerprint, "reasons": reasons, "rejudged": True}
+    entry = old | {"fingerprint": full_print, "reasons": reasons, "rejudged": True}
     if unscorable:
         entry |= {"reasons": unscorable[0], "limits": unscorable[1], "outcomes": {}}
-    write_record(folder, entry)
+    write_record(autograded.parent, entry)
     return True
 
 

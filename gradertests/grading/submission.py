@@ -25,7 +25,15 @@ from gradertests.grading.hidden import HiddenCell, hidden_calls, hidden_cells
 from gradertests.grading.record import RECORD, read_record
 from gradertests.grading.results import writable
 
-__all__ = ["Job", "prepare", "read_submission", "regular_file", "submissions"]
+__all__ = [
+    "Job",
+    "fingerprints",
+    "prepare",
+    "read_submission",
+    "regular_file",
+    "resources_for",
+    "submissions",
+]
 
 
 @dataclass
@@ -111,7 +119,8 @@ def submissions(course: Course, assignment: str) -> list[str]:
     return sorted(p.parts[-3] for p in (course.root / "submitted").glob(pattern))
 
 
-def _resources(course: Course, config, assignment: str, student: str) -> dict:
+def resources_for(course: Course, config, assignment: str, student: str) -> dict:
+    """The resources nbgrader's preprocessors expect for one submission."""
     from gradertests.course.config import gradebook_url
 
     return {
@@ -134,6 +143,22 @@ def _sanitized(raw: bytes | None, resources: dict, sanitizers) -> nbformat.Noteb
     return notebook
 
 
+def fingerprints(
+    course: Course, assignment: str, student: str, secret: bytes | None
+) -> tuple[bytes | None, str, str]:
+    """The submission's bytes (None: not a regular file), and what its grade depends on.
+
+    The first fingerprint covers what a run depends on (the submission, the source notebook,
+    the sandbox and the harness, the secret); the second adds the checks and the grader,
+    so a grade record that matches it is still the grade.
+    """
+    raw = read_submission(course, assignment, student)
+    solution = course.path("solutions", assignment)
+    submitted = raw or b"not a regular file"
+    run_print = fingerprint(submitted, _run_inputs(solution), secret or b"")
+    return raw, run_print, fingerprint(run_print.encode(), _judging_inputs())
+
+
 def prepare(
     course: Course, config, assignment: str, student: str, sanitizers, secret: bytes | None = None
 ) -> Job | dict:
@@ -141,16 +166,11 @@ def prepare(
 
     The record is ``{"skipped": True}`` when the last grade record still matches.
     """
-    raw = read_submission(course, assignment, student)
-    solution = course.path("solutions", assignment)
-    calls = hidden_calls(solution)
-    submitted = raw or b"not a regular file"
-    run_print = fingerprint(submitted, _run_inputs(solution), secret or b"")
-    full_print = fingerprint(run_print.encode(), _judging_inputs())
+    raw, run_print, full_print = fingerprints(course, assignment, student, secret)
     record = read_record(course.path("autograded", assignment, student).parent / RECORD)
     if record.get("fingerprint") == full_print:
         return {"skipped": True}
-    resources = _resources(course, config, assignment, student)
+    resources = resources_for(course, config, assignment, student)
     try:
         gradebook.register(course, config, assignment, student)
         notebook = _sanitized(raw, resources, sanitizers)
@@ -163,6 +183,7 @@ def prepare(
             "reasons": {"notebook": reason},
             "limits": {"notebook": "unreadable"},
         }
+    calls = hidden_calls(course.path("solutions", assignment))
     hidden = hidden_cells(notebook, calls, assignment, student, secret)
     job = Job(student, assignment, notebook, resources, full_print, hidden)
     job.run_fingerprint = run_print
