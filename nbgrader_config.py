@@ -21,12 +21,14 @@ c.CourseDirectory.feedback_directory = "feedback"
 # Default: exchange/ inside the course, created by the first `make publish` (or `make
 # lab`). On a shared server, point it at a folder every student can write, for example
 # "/srv/nbgrader/exchange", here or with the environment variable GRASPKIT_EXCHANGE.
-EXCHANGE = os.environ.get("GRASPKIT_EXCHANGE") or os.path.join(COURSE_ROOT, "exchange")
-c.Exchange.root = EXCHANGE
+c.Exchange.root = os.environ.get("GRASPKIT_EXCHANGE") or os.path.join(COURSE_ROOT, "exchange")
+
+# The kit's own settings are c.GraspkitCourse.* and c.GraspkitGrade.*, each described in
+# gradertests/course/config.py; the kit's commands stop on a misspelled one or a wrong type.
 
 # The course's assignments, in teaching order. nbgrader itself learns of an assignment
 # when `nbgrader generate_assignment` first runs on it; the kit's commands read this list.
-ASSIGNMENTS = [
+c.GraspkitCourse.assignments = [
     "01_convex_optimization",
     "02_wrenches",
     "03_grasp_map",
@@ -39,10 +41,10 @@ ASSIGNMENTS = [
 # hand out, in its locked cells, working versions of what students write in an earlier
 # assignment: `make publish` refuses to publish it while any of those assignments is not
 # past its due date. It finds a function of the same name as a graded function of another
-# assignment by itself; GIVES_AWAY declares the rest (05's soft_finger_grasp_map is the
+# assignment by itself; gives_away declares the rest (05's soft_finger_grasp_map is the
 # grasp_map of 03 for soft fingers).
-GIVES_AWAY = {"05_contact_forces": ["03_grasp_map", "04_friction_cones"]}
-DUE = {
+c.GraspkitCourse.gives_away = {"05_contact_forces": ["03_grasp_map", "04_friction_cones"]}
+c.GraspkitCourse.due = {
     "01_convex_optimization": "2027-02-05 23:59:00 UTC",
     "02_wrenches": "2027-02-19 23:59:00 UTC",
     "03_grasp_map": "2027-03-05 23:59:00 UTC",

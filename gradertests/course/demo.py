@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> None:
     print(score_table(scores))
     print()
     print("Scores are autograded points; written answers are graded by hand in the formgrader.")
-    print(f"gradebook: {course.root / 'gradebook.db'}")
+    print(f"gradebook: {course.gradebook_url()}")
     print(f"grades:    {grades}")
     print(f"feedback:  {course.root / 'feedback'}/<student>/<assignment>/")
 

@@ -30,8 +30,8 @@ import os
 import sys
 from pathlib import Path
 
+from gradertests.course.config import exchange_root, load_config
 from gradertests.course.layout import REPO_ROOT
-from gradertests.course.publish import course_config
 
 __all__ = ["STAFF_TOOLS", "config_dir", "command", "main"]
 
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> None:
     directory = args.directory.resolve()
     directory.mkdir(parents=True, exist_ok=True)
     with contextlib.suppress(OSError):  # on a shared server, staff create it
-        Path(course_config(args.course)["EXCHANGE"]).mkdir(parents=True, exist_ok=True)
+        exchange_root(load_config(args.course)).mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     paths = [str(config_dir(args.mode, args.course.resolve())), env.get("JUPYTER_CONFIG_PATH", "")]
     env["JUPYTER_CONFIG_PATH"] = os.pathsep.join(filter(None, paths))

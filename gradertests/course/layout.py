@@ -2,15 +2,15 @@
 
 A :class:`Course` is a folder laid out the way nbgrader expects (``solutions/`` as
 the source directory, ``notebooks/`` as the release directory, ``submitted/``,
-``autograded/``, ``feedback/`` and the SQLite ``gradebook.db``), built from this
-repository's ``nbgrader_config.py`` and ``solutions/``. The release command, the
+``autograded/``, ``feedback/`` and the gradebook, the SQLite ``gradebook.db`` unless
+``c.CourseDirectory.db_url`` says otherwise), built from this repository's
+``nbgrader_config.py`` and ``solutions/``. The release command, the
 demo and the tests all go through it, so they run exactly what course staff run.
 """
 
 from __future__ import annotations
 
 import os
-import runpy
 import shutil
 import subprocess
 import sys
@@ -18,6 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import nbformat
+
+from gradertests.course.config import course_settings, gradebook_url, load_config
 
 __all__ = [
     "REPO_ROOT",
@@ -33,9 +35,8 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 def all_assignments() -> list[str]:
-    """The assignment ids listed in ``nbgrader_config.py``, in teaching order."""
-    config = runpy.run_path(str(REPO_ROOT / "nbgrader_config.py"), {"get_config": _Config})
-    return list(config["ASSIGNMENTS"])
+    """The assignment ids of ``c.GraspkitCourse.assignments`` in this repository's config."""
+    return list(course_settings(REPO_ROOT).assignments)
 
 
 def present_assignments() -> list[str]:
@@ -51,16 +52,6 @@ def notebook_path(directory: Path, assignment: str) -> Path:
 def topic_of(assignment: str) -> str:
     """The module name of an assignment: ``01_convex_optimization`` -> ``convex_optimization``."""
     return assignment.split("_", 1)[1]
-
-
-class _Config:
-    """Stands in for traitlets' config object when ``nbgrader_config.py`` is only read."""
-
-    def __getattr__(self, name: str) -> _Config:
-        return self
-
-    def __setattr__(self, name: str, value: object) -> None:
-        pass
 
 
 @dataclass(frozen=True)
@@ -135,6 +126,10 @@ class Course:
         suffix = ".html" if kind == "feedback" else ".ipynb"
         return base / assignment / f"{assignment}{suffix}"
 
+    def gradebook_url(self) -> str:
+        """The course's gradebook: ``c.CourseDirectory.db_url`` of its config, or nbgrader's."""
+        return gradebook_url(load_config(self.root), self.root)
+
     def generate_release(self, assignment: str) -> Path:
         """``nbgrader generate_assignment``: write the release notebook; return its path."""
         self.nbgrader("generate_assignment", assignment, "--force")
@@ -169,7 +164,7 @@ class Course:
         from nbgrader.api import Gradebook
 
         result: dict[str, dict[str, CellScore]] = {}
-        with Gradebook(f"sqlite:///{self.root / 'gradebook.db'}") as gradebook:
+        with Gradebook(self.gradebook_url()) as gradebook:
             for submission in gradebook.assignment_submissions(assignment):
                 cells = {}
                 for notebook in submission.notebooks:

@@ -9,16 +9,15 @@ exchange folder of ``nbgrader_config.py`` when it is missing), after two checks:
   define, in its locked cells, working versions of functions that students write in
   other assignments (05 gives ``soft_finger_edges`` of 04 and ``soft_finger_grasp_map``,
   the soft-finger ``grasp_map`` of 03). Functions named like a graded function of
-  another assignment (the ids of its answer cells) are found by name; ``GIVES_AWAY`` in
-  ``nbgrader_config.py`` declares the others. Publishing is refused until every such
-  assignment is past its due date (``DUE`` in ``nbgrader_config.py``).
+  another assignment (the ids of its answer cells) are found by name;
+  ``c.GraspkitCourse.gives_away`` in ``nbgrader_config.py`` declares the others. Publishing
+  is refused until every such assignment is past its due date (``c.GraspkitCourse.due``).
 """
 
 from __future__ import annotations
 
 import argparse
 import re
-import runpy
 import sys
 from datetime import UTC, datetime
 from pathlib import Path
@@ -26,21 +25,17 @@ from pathlib import Path
 import nbformat
 from nbgrader.utils import parse_utc
 
-from gradertests.course.layout import REPO_ROOT, Course, _Config, notebook_path
+from gradertests.course.config import course_settings, exchange_root, load_config
+from gradertests.course.layout import REPO_ROOT, Course, notebook_path
 from gradertests.course.release import is_generated
 
-__all__ = ["PublishRefused", "course_config", "answers_given_away", "check_publishable", "main"]
+__all__ = ["PublishRefused", "answers_given_away", "check_publishable", "main"]
 
 DEFINITION = re.compile(r"^\s*def\s+(\w+)\s*\(", re.M)
 
 
 class PublishRefused(Exception):
     """The assignment must not be published now; the message says why."""
-
-
-def course_config(course: Path = REPO_ROOT) -> dict:
-    """The names ``nbgrader_config.py`` of ``course`` defines (ASSIGNMENTS, DUE, EXCHANGE)."""
-    return runpy.run_path(str(Path(course) / "nbgrader_config.py"), {"get_config": _Config})
 
 
 def graded_functions(notebook: nbformat.NotebookNode) -> set[str]:
@@ -57,8 +52,8 @@ def answers_given_away(assignment: str, course: Path = REPO_ROOT) -> dict[str, l
 
     Returns ``{other assignment: [function, ...]}``: the functions the code cells of the
     release that are not answer cells define under the name of a graded function of the
-    other assignment, and, for an assignment declared in ``GIVES_AWAY`` of
-    ``nbgrader_config.py``, every function its locked cells define.
+    other assignment, and, for an assignment declared in ``c.GraspkitCourse.gives_away``
+    of ``nbgrader_config.py``, every function its locked cells define.
     """
     course = Path(course)
     release = nbformat.read(notebook_path(course / "notebooks", assignment), as_version=4)
@@ -69,10 +64,10 @@ def answers_given_away(assignment: str, course: Path = REPO_ROOT) -> dict[str, l
             names = set(DEFINITION.findall(cell.source))
             defined |= names
             locked |= names if meta.get("locked") else set()
-    config = course_config(course)
-    declared = config.get("GIVES_AWAY", {}).get(assignment, [])
+    settings = course_settings(course)
+    declared = settings.gives_away.get(assignment, [])
     given = {}
-    for other in config["ASSIGNMENTS"]:
+    for other in settings.assignments:
         source = notebook_path(course / "solutions", other)
         if other == assignment or not source.exists():
             continue
@@ -87,9 +82,11 @@ def answers_given_away(assignment: str, course: Path = REPO_ROOT) -> dict[str, l
 def check_publishable(assignment: str, now: datetime, course: Path = REPO_ROOT) -> None:
     """Raise :class:`PublishRefused` when ``assignment`` must not be published at ``now``."""
     course = Path(course)
-    config = course_config(course)
-    if assignment not in config["ASSIGNMENTS"]:
-        raise PublishRefused(f"{assignment} is not in ASSIGNMENTS of nbgrader_config.py")
+    settings = course_settings(course)
+    if assignment not in settings.assignments:
+        raise PublishRefused(
+            f"{assignment} is not in c.GraspkitCourse.assignments of nbgrader_config.py"
+        )
     release = notebook_path(course / "notebooks", assignment)
     if not release.exists():
         raise PublishRefused(f"{release} does not exist: run `make release ID={assignment}`")
@@ -98,18 +95,18 @@ def check_publishable(assignment: str, now: datetime, course: Path = REPO_ROOT) 
             f"{release} differs from what `make release` wrote; run `make release "
             f"ID={assignment}` (it keeps the edited copy under kept/) and publish again"
         )
-    due = config.get("DUE", {})
+    due = settings.due
     for other, names in answers_given_away(assignment, course).items():
         if other not in due:
             raise PublishRefused(
                 f"the release of {assignment} hands out {', '.join(names)} of {other}, "
-                f"which has no due date in DUE of nbgrader_config.py"
+                f"which has no due date in c.GraspkitCourse.due of nbgrader_config.py"
             )
         if parse_utc(due[other]) > now:
             raise PublishRefused(
                 f"the release of {assignment} hands out working {', '.join(names)}, answers "
                 f"of {other}, which is open until {due[other]}; publish it after that date "
-                f"(or change DUE in nbgrader_config.py)"
+                f"(or change c.GraspkitCourse.due in nbgrader_config.py)"
             )
 
 
@@ -131,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     except PublishRefused as refused:
         print(f"not published: {refused}", file=sys.stderr)
         return 1
-    exchange = course_config(args.course)["EXCHANGE"]
+    exchange = exchange_root(load_config(args.course))
     print(f"published {args.assignment} to {exchange}: students fetch it from the Assignment List")
     return 0
 

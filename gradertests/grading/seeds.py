@@ -13,6 +13,10 @@ import hmac
 import os
 from pathlib import Path
 
+from traitlets.config import Config
+
+from gradertests.course.config import GraspkitGrade, configured
+
 __all__ = ["SECRET_VARIABLE", "course_secret", "hidden_seed"]
 
 #: Where staff keep the course secret (outside the repository): this environment
@@ -20,12 +24,12 @@ __all__ = ["SECRET_VARIABLE", "course_secret", "hidden_seed"]
 SECRET_VARIABLE = "GRASPKIT_SECRET_FILE"
 
 
-def course_secret(config) -> bytes | None:
+def course_secret(config: Config) -> bytes | None:
     """The staff-only secret that makes every student's hidden inputs their own, or None.
 
     Without one, every student gets the inputs of the seed written in the notebook.
     """
-    path = os.environ.get(SECRET_VARIABLE) or config.get("GraspkitGrade", {}).get("secret_file")
+    path = os.environ.get(SECRET_VARIABLE) or configured(GraspkitGrade, config).secret_file
     if not path:
         return None
     secret = Path(path).expanduser().read_bytes().strip()
