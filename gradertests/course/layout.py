@@ -11,7 +11,6 @@ demo and the tests all go through it, so they run exactly what course staff run.
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -76,11 +75,23 @@ class Course:
         self.root = Path(root).resolve()
 
     @classmethod
-    def create(cls, root: Path, solutions: Path = REPO_ROOT / "solutions") -> Course:
-        """Lay out a course folder that uses this repository's config and solutions."""
+    def create(
+        cls, root: Path, solutions: Path = REPO_ROOT / "solutions", source: Path = REPO_ROOT
+    ) -> Course:
+        """Lay out a scratch course folder with the config of ``source`` and ``solutions``.
+
+        The scratch course keeps a gradebook of its own (``gradebook.db`` in ``root``) even
+        when the config of ``source`` names another with ``c.CourseDirectory.db_url``, so a
+        release, a demo class or a test never writes into the course's own grades.
+        """
         root = Path(root)
         root.mkdir(parents=True, exist_ok=True)
-        shutil.copy(REPO_ROOT / "nbgrader_config.py", root / "nbgrader_config.py")
+        config = (Path(source) / "nbgrader_config.py").read_text()
+        if "db_url" in load_config(source).CourseDirectory:
+            own = f"sqlite:///{root.resolve() / 'gradebook.db'}"
+            config += "\n# A scratch course of Course.create: its own gradebook.\n"
+            config += f"c.CourseDirectory.db_url = {own!r}\n"
+        (root / "nbgrader_config.py").write_text(config)
         link = root / "solutions"
         if not link.exists():
             link.symlink_to(Path(solutions).resolve(), target_is_directory=True)

@@ -68,6 +68,15 @@ def test_a_db_url_in_the_config_is_the_gradebook_the_kit_uses(tmp_path, monkeypa
     assert not (root / "gradebook.db").exists()
 
 
+def test_a_scratch_course_keeps_its_own_gradebook_whatever_db_url_its_source_names(tmp_path):
+    url = f"sqlite:///{tmp_path / 'real' / 'grades.db'}"
+    source = _course(tmp_path / "course", f"c.CourseDirectory.db_url = {url!r}")
+    scratch = Course.create(tmp_path / "scratch", source=source).root
+    assert gradebook_url(load_config(source), source) == url
+    assert gradebook_url(load_config(scratch), scratch) == f"sqlite:///{scratch}/gradebook.db"
+    assert course_settings(scratch).due == course_settings(source).due
+
+
 def test_the_kit_settings_are_read_from_the_course_with_a_changed_value(tmp_path):
     repository = course_settings(REPO_ROOT)
     assert repository.due["03_grasp_map"] == "2027-03-05 23:59:00 UTC"
