@@ -177,3 +177,11 @@ def test_the_secret_file_of_the_config_and_the_variable_that_overrides_it(tmp_pa
     typo = _course(tmp_path / "typo", f"c.GraspkitGrade.secretfile = {str(tmp_path / 'secret')!r}")
     with pytest.raises(ValueError, match=r"did you mean c\.GraspkitGrade\.secret_file\?"):
         course_secret(load_config(typo))
+
+
+def test_the_repository_config_dates_every_assignment_and_gives_away_only_earlier_ones():
+    settings = course_settings(REPO_ROOT)
+    assert set(settings.due) == set(settings.assignments), "a due date per listed assignment"
+    order = {assignment: index for index, assignment in enumerate(settings.assignments)}
+    for assignment, given in settings.gives_away.items():
+        assert all(order[other] < order[assignment] for other in given), assignment
