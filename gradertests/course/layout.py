@@ -2,22 +2,23 @@
 
 A :class:`Course` is a folder laid out the way nbgrader expects (``solutions/`` as
 the source directory, ``notebooks/`` as the release directory, ``submitted/``,
-``autograded/``, ``feedback/`` and the SQLite ``gradebook.db``), built from this
-repository's ``nbgrader_config.py`` and ``solutions/``. The release command, the
+``autograded/``, ``feedback/`` and the gradebook, the SQLite ``gradebook.db`` unless
+``c.CourseDirectory.db_url`` says otherwise), built from this repository's
+``nbgrader_config.py`` and ``solutions/``. The release command, the
 demo and the tests all go through it, so they run exactly what course staff run.
 """
 
 from __future__ import annotations
 
 import os
-import runpy
-import shutil
 import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import nbformat
+
+from gradertests.course.config import course_settings, gradebook_url, load_config
 
 __all__ = [
     "REPO_ROOT",
@@ -33,9 +34,8 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 def all_assignments() -> list[str]:
-    """The assignment ids listed in ``nbgrader_config.py``, in teaching order."""
-    config = runpy.run_path(str(REPO_ROOT / "nbgrader_config.py"), {"get_config": _Config})
-    return list(config["ASSIGNMENTS"])
+    """The assignment ids of ``c.GraspkitCourse.assignments`` in this repository's config."""
+    return list(course_settings(REPO_ROOT).assignments)
 
 
 def present_assignments() -> list[str]:
@@ -51,16 +51,6 @@ def notebook_path(directory: Path, assignment: str) -> Path:
 def topic_of(assignment: str) -> str:
     """The module name of an assignment: ``01_convex_optimization`` -> ``convex_optimization``."""
     return assignment.split("_", 1)[1]
-
-
-class _Config:
-    """Stands in for traitlets' config object when ``nbgrader_config.py`` is only read."""
-
-    def __getattr__(self, name: str) -> _Config:
-        return self
-
-    def __setattr__(self, name: str, value: object) -> None:
-        pass
 
 
 @dataclass(frozen=True)
@@ -85,11 +75,23 @@ class Course:
         self.root = Path(root).resolve()
 
     @classmethod
-    def create(cls, root: Path, solutions: Path = REPO_ROOT / "solutions") -> Course:
-        """Lay out a course folder that uses this repository's config and solutions."""
+    def create(
+        cls, root: Path, solutions: Path = REPO_ROOT / "solutions", source: Path = REPO_ROOT
+    ) -> Course:
+        """Lay out a scratch course folder with the config of ``source`` and ``solutions``.
+
+        The scratch course keeps a gradebook of its own (``gradebook.db`` in ``root``) even
+        when the config of ``source`` names another with ``c.CourseDirectory.db_url``, so a
+        release, a demo class or a test never writes into the course's own grades.
+        """
         root = Path(root)
         root.mkdir(parents=True, exist_ok=True)
-        shutil.copy(REPO_ROOT / "nbgrader_config.py", root / "nbgrader_config.py")
+        config = (Path(source) / "nbgrader_config.py").read_text()
+        if "db_url" in load_config(source).CourseDirectory:
+            own = f"sqlite:///{root.resolve() / 'gradebook.db'}"
+            config += "\n# A scratch course of Course.create: its own gradebook.\n"
+            config += f"c.CourseDirectory.db_url = {own!r}\n"
+        (root / "nbgrader_config.py").write_text(config)
         link = root / "solutions"
         if not link.exists():
             link.symlink_to(Path(solutions).resolve(), target_is_directory=True)
@@ -135,6 +137,10 @@ class Course:
         suffix = ".html" if kind == "feedback" else ".ipynb"
         return base / assignment / f"{assignment}{suffix}"
 
+    def gradebook_url(self) -> str:
+        """The course's gradebook: ``c.CourseDirectory.db_url`` of its config, or nbgrader's."""
+        return gradebook_url(load_config(self.root), self.root)
+
     def generate_release(self, assignment: str) -> Path:
         """``nbgrader generate_assignment``: write the release notebook; return its path."""
         self.nbgrader("generate_assignment", assignment, "--force")
@@ -168,10 +174,9 @@ class Course:
         """Every student's score per graded cell of ``assignment``, from the gradebook."""
         from nbgrader.api import Gradebook
 
-        from gradertests.course.config import gradebook_url, load_config
 
         result: dict[str, dict[str, CellScore]] = {}
-        with Gradebook(gradebook_url(load_config(self.root), self.root)) as gradebook:
+        with Gradebook(self.gradebook_url()) as gradebook:
             for submission in gradebook.assignment_submissions(assignment):
                 cells = {}
                 for notebook in submission.notebooks:
