@@ -174,7 +174,6 @@ class Course:
         """Every student's score per graded cell of ``assignment``, from the gradebook."""
         from nbgrader.api import Gradebook
 
-
         result: dict[str, dict[str, CellScore]] = {}
         with Gradebook(self.gradebook_url()) as gradebook:
             for submission in gradebook.assignment_submissions(assignment):
