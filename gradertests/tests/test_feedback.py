@@ -158,7 +158,7 @@ def test_a_hand_grade_replaces_awaiting(routes):
     course = routes["nbgrader"]
 
     def hand_grade(score):  # as the formgrader saves a score
-        with Gradebook(f"sqlite:///{course.root / 'gradebook.db'}") as gradebook:
+        with Gradebook(course.gradebook_url()) as gradebook:
             written = gradebook.find_grade(WRITTEN, ASSIGNMENT, ASSIGNMENT, "casey_partial")
             written.manual_score = score
             written.needs_manual_grade = score is None
