@@ -86,7 +86,7 @@ grade: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grading.grade --course $(COURSE) $(GRADE_ARGS)
 
 gradescope: $(STAMP)
-	$(PY) -m gradertests.gradescope.autograder build $(GRADESCOPE_ARGS)
+	$(PY) -m gradertests.gradescope build $(GRADESCOPE_ARGS)
 
 bench: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.bench.grading $(BENCH_ARGS)

@@ -25,12 +25,9 @@ import pytest
 from gradertests.course.layout import REPO_ROOT, present_assignments
 from gradertests.course.submissions import build_submission, graded_test_cells
 from gradertests.fixtures import class_of
-from gradertests.gradescope.autograder import (
-    SubmissionProblem,
-    _locked,
-    build,
-    identify,
-)
+from gradertests.gradescope.bundle import build
+from gradertests.gradescope.identify import SubmissionProblem, identify
+from gradertests.gradescope.lock import locked_away
 
 pytestmark = pytest.mark.xdist_group("gradescope")
 
@@ -242,7 +239,7 @@ def test_the_archive_holds_the_kit_and_no_tests(archive):
     assert not [n for n in names if n.startswith("gradertests/tests/") or "__pycache__" in n]
     assert not [n for n in names if n.startswith(("notebooks/", "dist/", "build/"))]
     assert "pip install /autograder/source" in setup
-    assert "AUTOGRADER_ROOT" in runner and "gradertests.gradescope.autograder run" in runner
+    assert "AUTOGRADER_ROOT" in runner and "gradertests.gradescope run" in runner
     for script in (setup, runner):
         subprocess.run(["bash", "-n"], input=script, text=True, check=True)
 
@@ -307,7 +304,7 @@ def test_locked_folders_keep_root_without_capabilities_out(tmp_path):
     secret.mkdir()
     (secret / "reference.py").write_text("ANSWER = 42\n")
     before = secret.stat()
-    with _locked([secret]) as locked:
+    with locked_away([secret]) as locked:
         assert locked
         pid = os.fork()
         if pid == 0:  # a sandbox child: root, every capability dropped
