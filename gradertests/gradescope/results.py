@@ -25,10 +25,11 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from gradertests.course.layout import CellScore
+from gradertests.course.config import load_config
+from gradertests.course.layout import REPO_ROOT, CellScore
+from gradertests.course.markers import HIDDEN_CALL, Markers, markers
 from gradertests.gradescope.identify import Identified
 from gradertests.gradescope.notebooks import solution_of, source_of
-from gradertests.grading.grade import HIDDEN_CALL, HIDDEN_REGION
 
 __all__ = [
     "FAILED_TO_START",
@@ -70,20 +71,24 @@ class GradedCell:
     hidden: bool
 
 
-def _graded_cell(cell: dict, grade_id: str, points: float) -> GradedCell:
-    region = HIDDEN_REGION.search(source_of(cell))
-    call = HIDDEN_CALL.search(region.group(1).strip()) if region else None
+def _graded_cell(cell: dict, grade_id: str, points: float, delimiters: Markers) -> GradedCell:
+    region = delimiters.hidden_region(source_of(cell))
+    call = HIDDEN_CALL.search(region.strip()) if region is not None else None
     function = call.group(2) if call else grade_id.removeprefix("test_")
     return GradedCell(grade_id, points, function, region is not None)
 
 
-def graded_cells(solution: dict) -> tuple[list[GradedCell], list[str]]:
+def graded_cells(
+    solution: dict, delimiters: Markers | None = None
+) -> tuple[list[GradedCell], list[str]]:
     r"""The autograded cells with points of an instructor notebook, and its written answers.
 
     Parameters
     ----------
     solution : dict
         The instructor notebook as JSON.
+    delimiters : Markers, optional
+        nbgrader's region markers (default: those of the course's ``nbgrader_config.py``).
 
     Returns
     -------
@@ -104,6 +109,7 @@ def graded_cells(solution: dict) -> tuple[list[GradedCell], list[str]]:
     >>> manual
     ['answer_why (1 points)']
     """
+    delimiters = delimiters or markers(load_config(REPO_ROOT))
     cells, manual = [], []
     for cell in solution.get("cells", []):
         meta = cell.get("metadata", {}).get("nbgrader", {})
@@ -113,7 +119,7 @@ def graded_cells(solution: dict) -> tuple[list[GradedCell], list[str]]:
         if meta.get("solution"):
             manual.append(f"{meta['grade_id']} ({points:g} points)")
         else:
-            cells.append(_graded_cell(cell, meta["grade_id"], points))
+            cells.append(_graded_cell(cell, meta["grade_id"], points, delimiters))
     return cells, manual
 
 

@@ -244,6 +244,20 @@ def test_the_archive_holds_the_kit_and_no_tests(archive):
         subprocess.run(["bash", "-n"], input=script, text=True, check=True)
 
 
+def test_the_archive_leaves_out_what_grading_never_imports(archive):
+    """The runs above grade from this archive, so nothing left out here is ever imported."""
+    with zipfile.ZipFile(archive) as zipped:
+        names = set(zipped.namelist())
+    for folder in ("gradertests/tests/", "gradertests/bench/", "gradertests/fixtures/"):
+        assert not [n for n in names if n.startswith(folder)], folder
+    for tool in ("demo", "lab", "lectures", "publish", "submissions"):
+        assert f"gradertests/course/{tool}.py" not in names, tool
+    # The engine runs nbgrader generate_assignment, whose steps include release's TagVisibleTests.
+    assert "gradertests/course/release.py" in names
+    for template in ("setup.sh", "run_autograder"):
+        assert f"gradertests/gradescope/templates/{template}" in names
+
+
 def test_build_for_one_assignment(tmp_path):
     with zipfile.ZipFile(build(tmp_path, [ASSIGNMENT])) as zipped:
         names = zipped.namelist()
