@@ -118,7 +118,6 @@ def render(script: str) -> str:
     )
     return environment.get_template(script).render(
         venv=VENV,
-        package=__package__,
         failed_to_start=json.dumps(problem_results(FAILED_TO_START)),
     )
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import stat
 import subprocess
 import sys
@@ -256,6 +257,16 @@ def test_the_archive_leaves_out_what_grading_never_imports(archive):
     assert "gradertests/course/release.py" in names
     for template in ("setup.sh", "run_autograder"):
         assert f"gradertests/gradescope/templates/{template}" in names
+
+
+@pytest.mark.skipif(shutil.which("shellcheck") is None, reason="shellcheck is not installed")
+def test_the_scripts_and_their_templates_pass_shellcheck(archive, tmp_path):
+    templates = REPO_ROOT / "gradertests" / "gradescope" / "templates"
+    with zipfile.ZipFile(archive) as zipped:
+        rendered = [Path(zipped.extract(name, tmp_path)) for name in ("setup.sh", "run_autograder")]
+    scripts = [str(p) for p in [*rendered, *sorted(templates.iterdir())]]
+    done = subprocess.run(["shellcheck", *scripts], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
 
 
 def test_build_for_one_assignment(tmp_path):

@@ -4,7 +4,7 @@
 # Rendered by gradertests/gradescope/bundle.py from gradertests/gradescope/templates/setup.sh.
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
-VENV={{ venv }}
+VENV="{{ venv }}"
 python=""
 for candidate in python3.13 python3.12 python3.11 python3; do
   if command -v "$candidate" >/dev/null 2>&1 &&
