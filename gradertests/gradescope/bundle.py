@@ -33,7 +33,15 @@ from gradertests.course.layout import REPO_ROOT, present_assignments
 from gradertests.gradescope.notebooks import read_json
 from gradertests.gradescope.results import FAILED_TO_START, problem_results
 
-__all__ = ["LEFT_OUT", "MANIFEST", "VENV", "build", "kit_files", "manifest_assignments"]
+__all__ = [
+    "LEFT_OUT",
+    "MANIFEST",
+    "VENV",
+    "build",
+    "kit_files",
+    "manifest_assignments",
+    "render",
+]
 
 MANIFEST = "gradescope.json"
 #: Where ``setup.sh`` installs the kit and ``run_autograder`` finds its Python.
@@ -107,6 +115,8 @@ def render(script: str) -> str:
 
     Examples
     --------
+    >>> 'VENV="/opt/graspkit/venv"' in render("setup.sh")
+    True
     >>> 'exec "$PYTHON" -m gradertests.gradescope run' in render("run_autograder")
     True
     """
