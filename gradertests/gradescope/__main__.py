@@ -3,7 +3,9 @@
     python -m gradertests.gradescope build [--to DIR] [--assignment ID ...]
     python -m gradertests.gradescope run [--root DIR] [--cell-timeout S] ...
 
-``make gradescope`` runs ``build``; the archive's ``run_autograder`` runs ``run``.
+``make gradescope`` runs ``build``; the archive's ``run_autograder`` runs ``run``, whose
+limit flags are those of ``make grade`` (:mod:`gradertests.grading.limits`), with the
+same defaults: the course's.
 """
 
 from __future__ import annotations
@@ -14,10 +16,11 @@ import sys
 import zipfile
 from pathlib import Path
 
+from gradertests.course.config import load_config
 from gradertests.course.layout import REPO_ROOT
 from gradertests.gradescope.bundle import MANIFEST, build
 from gradertests.gradescope.run import run
-from gradertests.grading.grade import Limits
+from gradertests.grading.limits import add_flags, from_config, from_flags
 
 __all__ = ["main"]
 
@@ -35,9 +38,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     grade_it = commands.add_parser("run", help="grade the submission of this container")
     grade_it.add_argument("--root", type=Path, default=None, help="default: $AUTOGRADER_ROOT")
-    grade_it.add_argument("--cell-timeout", type=float, default=Limits.cell_seconds)
-    grade_it.add_argument("--notebook-timeout", type=float, default=Limits.notebook_seconds)
-    grade_it.add_argument("--memory-mb", type=int, default=Limits.memory_mb)
+    add_flags(grade_it)
     return parser
 
 
@@ -52,12 +53,7 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    limits = Limits(
-        cell_seconds=args.cell_timeout,
-        notebook_seconds=args.notebook_timeout,
-        memory_mb=args.memory_mb,
-    )
-    return run(args.root, limits)
+    return run(args.root, from_flags(args, from_config(load_config(REPO_ROOT))))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -184,7 +184,7 @@ def results_for(
     scores : dict
         The submission's :class:`gradertests.course.layout.CellScore` per grade id.
     record : dict
-        The grade record of :func:`gradertests.grading.grade.grade` (``reasons``,
+        The grade record of :func:`gradertests.grading.grade` (``reasons``,
         ``protections``, ``restarts``).
     solution : dict, optional
         The instructor notebook as JSON (default: read from ``solutions/``).

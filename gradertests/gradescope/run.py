@@ -1,7 +1,7 @@
 """The runner on Gradescope: grade the container's one submission, write ``results.json``.
 
 :func:`run` finds the submission (:mod:`gradertests.gradescope.identify`), grades it
-with the engine of ``make grade`` (:func:`gradertests.grading.grade.grade`: sanitize
+with the engine of ``make grade`` (:func:`gradertests.grading.grade`: sanitize
 with nbgrader's preprocessors, run the cells in a forked child of the warm sandbox,
 judge the hidden cells here) in a scratch nbgrader course, and writes
 ``/autograder/results/results.json`` (:mod:`gradertests.gradescope.results`).
@@ -41,7 +41,7 @@ from gradertests.gradescope.results import (
     summary,
     write_results,
 )
-from gradertests.grading.grade import Limits, grade
+from gradertests.grading import Limits, grade
 
 __all__ = ["STUDENT", "run"]
 
@@ -79,7 +79,7 @@ def _submit(scratch: Path, identified: Identified) -> Course:
 
 
 def _grade_locked(
-    course: Course, assignment: str, limits: Limits, secrets: list[Path], scratch: Path
+    course: Course, assignment: str, limits: Limits | None, secrets: list[Path], scratch: Path
 ) -> tuple[dict, dict, bool]:
     """Grade the submission with ``secrets`` locked away; its record, scores and the lock."""
     with locked_away(secrets) as locked:
@@ -113,7 +113,7 @@ def _log(identified: Identified, results: dict, record: dict) -> None:
         print(f"  the sandbox failed:\n{record['grader_error']}")
 
 
-def _grade_one(root: Path, identified: Identified, limits: Limits) -> tuple[dict, int]:
+def _grade_one(root: Path, identified: Identified, limits: Limits | None) -> tuple[dict, int]:
     """Grade the identified notebook in a scratch course; return results and exit status."""
     scratch = Path(tempfile.mkdtemp(prefix="graspkit-gradescope-"))
     try:
@@ -144,7 +144,8 @@ def run(root: Path | None = None, limits: Limits | None = None) -> int:
         The autograder folder (default: ``$AUTOGRADER_ROOT``, else ``/autograder``),
         holding ``source/``, ``submission/`` and ``results/``.
     limits : Limits, optional
-        What the notebook may use (default: :class:`gradertests.grading.grade.Limits`).
+        What the notebook may use (default: the course's, as under ``make grade``:
+        :func:`gradertests.grading.limits.from_config`).
 
     Returns
     -------
@@ -159,7 +160,7 @@ def run(root: Path | None = None, limits: Limits | None = None) -> int:
     write_results(results_dir, problem_results(GRADER_FAILED))  # until we know better
     try:
         identified = identify(root / "submission", manifest_assignments())
-        results, status = _grade_one(root, identified, limits or Limits())
+        results, status = _grade_one(root, identified, limits)
     except SubmissionProblem as problem:
         print(f"not graded: {problem}")
         results, status = problem_results(str(problem)), 0
