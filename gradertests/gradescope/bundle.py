@@ -52,10 +52,12 @@ SCRIPTS = ("setup.sh", "run_autograder")
 #: The files always shipped, besides the trees of :data:`TREES` and the solutions.
 FILES = ("pyproject.toml", "constraints.txt", "README.md", "nbgrader_config.py")
 TREES = ("lib/graspkit", "gradertests")
-#: Parts of ``gradertests/`` that grading never imports (``python -X importtime`` on
-#: ``run_autograder`` shows none of them): the tests, benchmarks and fixtures, and the
-#: course tools of ``make demo``, ``lab``, ``lectures``, ``publish`` and ``release`` with
-#: the submission builder they share with the tests.
+#: Parts of ``gradertests/`` that grading never loads (no process of a graded
+#: ``run_autograder`` imports them): the tests, benchmarks and fixtures, and the course
+#: tools of ``make demo``, ``lab``, ``lectures`` and ``publish`` with the submission
+#: builder they share with the tests, and the lecture site's template. ``course/release.py``
+#: stays: the engine runs ``nbgrader generate_assignment``, whose steps include its
+#: ``TagVisibleTests``.
 LEFT_OUT = tuple(
     PurePosixPath(p)
     for p in (
@@ -67,6 +69,7 @@ LEFT_OUT = tuple(
         "gradertests/course/lectures.py",
         "gradertests/course/publish.py",
         "gradertests/course/submissions.py",
+        "gradertests/templates/graspkit_lecture",
     )
 )
 #: One fixed timestamp, so that the same kit gives the same archive.

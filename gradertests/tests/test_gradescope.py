@@ -249,7 +249,12 @@ def test_the_archive_leaves_out_what_grading_never_imports(archive):
     """The runs above grade from this archive, so nothing left out here is ever imported."""
     with zipfile.ZipFile(archive) as zipped:
         names = set(zipped.namelist())
-    for folder in ("gradertests/tests/", "gradertests/bench/", "gradertests/fixtures/"):
+    for folder in (
+        "gradertests/tests/",
+        "gradertests/bench/",
+        "gradertests/fixtures/",
+        "gradertests/templates/graspkit_lecture/",
+    ):
         assert not [n for n in names if n.startswith(folder)], folder
     for tool in ("demo", "lab", "lectures", "publish", "submissions"):
         assert f"gradertests/course/{tool}.py" not in names, tool
