@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import stat
 import subprocess
 import sys
@@ -25,12 +26,9 @@ import pytest
 from gradertests.course.layout import REPO_ROOT, present_assignments
 from gradertests.course.submissions import build_submission, graded_test_cells
 from gradertests.fixtures import class_of
-from gradertests.gradescope.autograder import (
-    SubmissionProblem,
-    _locked,
-    build,
-    identify,
-)
+from gradertests.gradescope.bundle import build
+from gradertests.gradescope.identify import SubmissionProblem, identify
+from gradertests.gradescope.lock import locked_away
 
 pytestmark = pytest.mark.xdist_group("gradescope")
 
@@ -242,9 +240,38 @@ def test_the_archive_holds_the_kit_and_no_tests(archive):
     assert not [n for n in names if n.startswith("gradertests/tests/") or "__pycache__" in n]
     assert not [n for n in names if n.startswith(("notebooks/", "dist/", "build/"))]
     assert "pip install /autograder/source" in setup
-    assert "AUTOGRADER_ROOT" in runner and "gradertests.gradescope.autograder run" in runner
+    assert "AUTOGRADER_ROOT" in runner and "gradertests.gradescope run" in runner
     for script in (setup, runner):
         subprocess.run(["bash", "-n"], input=script, text=True, check=True)
+
+
+def test_the_archive_leaves_out_what_grading_never_imports(archive):
+    """The runs above grade from this archive, so nothing left out here is ever imported."""
+    with zipfile.ZipFile(archive) as zipped:
+        names = set(zipped.namelist())
+    for folder in (
+        "gradertests/tests/",
+        "gradertests/bench/",
+        "gradertests/fixtures/",
+        "gradertests/templates/graspkit_lecture/",
+    ):
+        assert not [n for n in names if n.startswith(folder)], folder
+    for tool in ("demo", "lab", "lectures", "publish", "submissions"):
+        assert f"gradertests/course/{tool}.py" not in names, tool
+    # The engine runs nbgrader generate_assignment, whose steps include release's TagVisibleTests.
+    assert "gradertests/course/release.py" in names
+    for template in ("setup.sh", "run_autograder"):
+        assert f"gradertests/gradescope/templates/{template}" in names
+
+
+@pytest.mark.skipif(shutil.which("shellcheck") is None, reason="shellcheck is not installed")
+def test_the_scripts_and_their_templates_pass_shellcheck(archive, tmp_path):
+    templates = REPO_ROOT / "gradertests" / "gradescope" / "templates"
+    with zipfile.ZipFile(archive) as zipped:
+        rendered = [Path(zipped.extract(name, tmp_path)) for name in ("setup.sh", "run_autograder")]
+    scripts = [str(p) for p in [*rendered, *sorted(templates.iterdir())]]
+    done = subprocess.run(["shellcheck", *scripts], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
 
 
 def test_build_for_one_assignment(tmp_path):
@@ -307,7 +334,7 @@ def test_locked_folders_keep_root_without_capabilities_out(tmp_path):
     secret.mkdir()
     (secret / "reference.py").write_text("ANSWER = 42\n")
     before = secret.stat()
-    with _locked([secret]) as locked:
+    with locked_away([secret]) as locked:
         assert locked
         pid = os.fork()
         if pid == 0:  # a sandbox child: root, every capability dropped
