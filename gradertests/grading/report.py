@@ -3,22 +3,31 @@
 ``reports/<assignment>.html`` is one self-contained page (figures embedded as PNG):
 the class's score per question drawn as a histogram, the most frequent failure
 reasons per question, and the submissions that hit a limit or crashed the kernel.
+The page is the jinja2 template ``templates/class_report.html.j2`` (autoescaped);
+this module only gathers what it shows.
 """
 
 from __future__ import annotations
 
 import base64
-import html
+import functools
 import io
 from collections import Counter
 from pathlib import Path
 
 from gradertests.course.layout import Course
 
-__all__ = ["write_report"]
+__all__ = ["TEMPLATE", "question_summaries", "write_report"]
+
+#: The report's template, in the kit's templates folder.
+TEMPLATE = "class_report.html.j2"
+TEMPLATES = Path(__file__).parents[1] / "templates"
+#: Failure reasons listed per question, most frequent first.
+TOP_REASONS = 5
 
 
 def _histogram(name: str, scores: list[float], max_score: float) -> str:
+    """The scores of one question drawn as a histogram: a base64 PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -32,66 +41,69 @@ def _histogram(name: str, scores: list[float], max_score: float) -> str:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=80)
     plt.close(fig)
-    data = base64.b64encode(buffer.getvalue()).decode()
-    return (
-        f'<img alt="score distribution of {html.escape(name)}" src="data:image/png;base64,{data}">'
+    return base64.b64encode(buffer.getvalue()).decode()
+
+
+def question_summaries(scores: dict, records: dict[str, dict]) -> list[dict]:
+    """One summary per question with points: scores, mean, hand grades due, top reasons.
+
+    Examples
+    --------
+    >>> from gradertests.course.layout import CellScore
+    >>> scores = {"a": {"q": CellScore(1.0, 2.0, False)}, "b": {"q": CellScore(0.0, 2.0, True)}}
+    >>> records = {"a": {}, "b": {"reasons": {"q": "q: wrong sign."}}}
+    >>> (summary,) = question_summaries(scores, records)
+    >>> summary["mean"], summary["pending"], summary["reasons"]
+    (0.5, 1, [('q: wrong sign.', 1)])
+    """
+    names = sorted({n for cells in scores.values() for n, s in cells.items() if s.max_score > 0})
+    summaries = []
+    for name in names:
+        cells = [s[name] for s in scores.values() if name in s]
+        got = [c.score or 0.0 for c in cells]
+        reasons = Counter(
+            r.get("reasons", {})[name] for r in records.values() if r.get("reasons", {}).get(name)
+        )
+        summaries.append(
+            {
+                "name": name,
+                "max_score": max(c.max_score for c in cells),
+                "scores": got,
+                "mean": sum(got) / len(got) if got else 0.0,
+                "pending": sum(c.needs_manual_grade for c in cells),
+                "reasons": reasons.most_common(TOP_REASONS),
+            }
+        )
+    return summaries
+
+
+@functools.cache
+def _template():
+    import jinja2
+
+    environment = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True, keep_trailing_newline=True
     )
+    return environment.get_template(TEMPLATE)
 
 
 def write_report(course: Course, assignment: str, records: dict[str, dict]) -> Path:
     """Write ``reports/<assignment>.html`` from the gradebook and the grade records."""
     scores = course.scores(assignment)
-    questions = sorted(
-        {name for cells in scores.values() for name, s in cells.items() if s.max_score > 0}
-    )
-    parts = [
-        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
-        f"<title>Class report: {html.escape(assignment)}</title>",
-        "<style>body{font-family:sans-serif;margin:2em} td,th{padding:2px 8px;text-align:left}"
-        " .q{display:inline-block;vertical-align:top;margin:0 2em 2em 0;max-width:30em}</style>",
-        f"</head><body><h1>Class report: {html.escape(assignment)}</h1>",
-        f"<p>{len(scores)} submissions graded.</p><h2>Questions</h2>",
-    ]
+    questions = question_summaries(scores, records)
     for question in questions:
-        cells = [s[question] for s in scores.values() if question in s]
-        max_score = max(c.max_score for c in cells)
-        got = [c.score or 0.0 for c in cells]
-        pending = sum(c.needs_manual_grade for c in cells)
-        reasons = Counter(
-            record.get("reasons", {}).get(question)
-            for record in records.values()
-            if record.get("reasons", {}).get(question)
+        question["histogram"] = _histogram(
+            question["name"], question["scores"], question["max_score"]
         )
-        parts.append(f"<div class='q'><h3>{html.escape(question)} ({max_score:g} points)</h3>")
-        parts.append(_histogram(question, got, max_score))
-        mean = sum(got) / len(got) if got else 0.0
-        parts.append(
-            f"<p>mean {mean:.2f} of {max_score:g}"
-            + (f"; {pending} to grade by hand" if pending else "")
-            + "</p>"
-        )
-        if reasons:
-            parts.append("<p>Most frequent failure reasons:</p><ol>")
-            parts += [f"<li>{html.escape(r)} ({n})</li>" for r, n in reasons.most_common(5)]
-            parts.append("</ol>")
-        parts.append("</div>")
     limited = [
-        (student, record) for student, record in sorted(records.items()) if record.get("limits")
+        (student, cell, limit)
+        for student, record in sorted(records.items())
+        for cell, limit in sorted(record.get("limits", {}).items())
     ]
-    parts.append("<h2>Submissions that hit a limit</h2>")
-    if limited:
-        parts.append("<table><tr><th>student</th><th>cell</th><th>limit</th></tr>")
-        for student, record in limited:
-            for cell, limit in sorted(record["limits"].items()):
-                parts.append(
-                    f"<tr><td>{html.escape(student)}</td><td>{html.escape(cell)}</td>"
-                    f"<td>{html.escape(limit)}</td></tr>"
-                )
-        parts.append("</table>")
-    else:
-        parts.append("<p>None.</p>")
-    parts.append("</body></html>")
+    page = _template().render(
+        assignment=assignment, submissions=len(scores), questions=questions, limited=limited
+    )
     target = course.root / "reports" / f"{assignment}.html"
     target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_text("\n".join(parts))
+    target.write_text(page, encoding="utf-8")
     return target
