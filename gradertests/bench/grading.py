@@ -12,7 +12,13 @@ assignment after another (what staff run to get scores and feedback), and by
 ``python -m gradertests.grading.grade`` (which writes the same, plus grades.csv and the
 class report). It checks that both give identical per-cell scores on every
 submission that is not a tamper attempt and prints wall time, core-seconds per
-notebook and the ratio (and the autograde-alone ratio), ending with one line::
+notebook and the ratio (and the autograde-alone ratio), the grader's own overhead (all the
+core-seconds of ``make grade``, its own process and every child, less the ``cpu_seconds``
+the grade records give the students' cells)::
+
+    grader overhead: 0.18 core-s per notebook
+
+and ends with one line::
 
     grading speedup: 12.3x (serial nbgrader 612.0 s, make grade 49.8 s, identical scores: yes)
 
@@ -150,6 +156,7 @@ def main(argv: list[str] | None = None) -> None:
         f"  of which running the students' cells (the same work under both graders): "
         f"{cells_cpu / notebooks:.2f} core-s per notebook"
     )
+    print(f"grader overhead: {(fast_cpu - cells_cpu) / notebooks:.2f} core-s per notebook")
     print(f"autograde alone against make grade: {autograde_wall / fast_wall:.1f}x")
     if mismatches:
         print("different scores:", ", ".join(mismatches[:10]))
