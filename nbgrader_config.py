@@ -96,6 +96,9 @@ c.GenerateFeedback.preprocessors = [
     "gradertests.grading.feedback.InlineMathJax",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]
+# nbconvert's HTMLExporter, without its second pass over every finished page (see
+# gradertests/grading/feedback.py: FeedbackExporter).
+c.GenerateFeedback.exporter_class = "gradertests.grading.feedback.FeedbackExporter"
 # nbgrader renders feedback with the nbconvert template named "feedback" (the formgrader's
 # Generate Feedback button insists on that name) and the formgrader's grading view with
 # "formgrade". The kit's "feedback" template comes first, nbgrader's folder keeps the rest.

@@ -16,24 +16,50 @@ the formgrader's Generate Feedback button too:
 4. :class:`InlineMathJax`: the settings and the script of a local MathJax, inlined,
    since nbgrader's exchange hands a student the page alone;
 5. nbconvert's ``CSSHTMLHeaderPreprocessor`` (the code highlighting styles).
+
+The page itself is rendered by :class:`FeedbackExporter` (``GenerateFeedback.exporter_class``
+in ``nbgrader_config.py``): nbconvert's ``HTMLExporter`` without its final BeautifulSoup pass,
+which re-parsed every page (MathJax included) to add an ``alt`` attribute the kit's template
+writes itself, and with the highlighted code and rendered markdown of a cell source made once
+per process (the locked and test cells are the same on every student's page).
+:class:`FeedbackConverter` is nbgrader's ``GenerateFeedback`` for a chosen list of students,
+so that ``make grade`` builds the exporter and compiles the template once per worker
+(:func:`generate_feedback`), not once per page.
 """
 
 from __future__ import annotations
 
+import functools
+import os
 import re
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from nbconvert.exporters import HTMLExporter, TemplateExporter
+from nbconvert.filters.highlight import Highlight2HTML
+from nbconvert.filters.widgetsdatatypefilter import WidgetsDataTypeFilter
+from nbgrader.converters import GenerateFeedback
 from nbgrader.preprocessors import GetGrades, NbGraderPreprocessor
+from traitlets import List, Unicode
 
 from gradertests.course.offline_math import inline_mathjax
+from gradertests.grading.gradebook_steps import ids_of, notebook_session
+
+try:  # jinja2 >= 3
+    from jinja2 import pass_context
+except ImportError:  # pragma: no cover
+    from jinja2 import contextfilter as pass_context
 
 __all__ = [
     "TEMPLATES",
+    "FeedbackConverter",
+    "FeedbackExporter",
     "GetGradesForFeedback",
     "InlineMathJax",
     "Question",
     "QuestionTable",
+    "generate_feedback",
     "question_name",
     "reason_of",
 ]
@@ -51,6 +77,19 @@ class GetGradesForFeedback(GetGrades):
     ``graded_by_hand`` (a grader set its score) beside nbgrader's ``score`` and
     ``points`` in the cell's ``nbgrader`` metadata.
     """
+
+    def preprocess(self, nb, resources):
+        """The steps of nbgrader's ``GetGrades``, on the shared gradebook (one per worker)."""
+        with notebook_session(ids_of(self, resources)) as self.gradebook:
+            nb, resources = NbGraderPreprocessor.preprocess(self, nb, resources)
+            notebook = self.gradebook.find_submission_notebook(
+                self.notebook_id, self.assignment_id, self.student_id
+            )
+            late_penalty = notebook.late_submission_penalty or 0
+            resources["nbgrader"]["score"] = notebook.score - late_penalty
+            resources["nbgrader"]["max_score"] = notebook.max_score
+            resources["nbgrader"]["late_penalty"] = late_penalty
+        return nb, resources
 
     def _get_score(self, cell, resources) -> None:
         grade = self.gradebook.find_grade(
@@ -163,3 +202,140 @@ class InlineMathJax(NbGraderPreprocessor):
         """The template writes both into ``<script>`` elements of the page."""
         resources.setdefault("graspkit", {})["mathjax"] = inline_mathjax()
         return nb, resources
+
+
+#: Cell sources whose rendered HTML one process keeps (a class's locked and test cells).
+MEMO_SIZE = 4096
+
+
+class FeedbackExporter(HTMLExporter):
+    """nbconvert's ``HTMLExporter`` minus the BeautifulSoup pass over each finished page.
+
+    ``HTMLExporter.from_notebook_node`` parses and re-serializes every page it renders,
+    to give each ``<img>`` without one an ``alt`` attribute and to make JupyterLab-style
+    cells focusable; a feedback page uses the classic template, whose images get their
+    ``alt`` from the kit's template, and has no such cells. The rest is nbconvert's: the
+    preprocessors, the template, and the ``highlight_code`` filter (configured or
+    nbconvert's), whose output, like that of ``markdown2html``, is kept per cell source
+    for the life of the exporter.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._highlighters: dict[str | None, object] = {}
+        self._markdown_memo: dict[tuple[str, str], str] = {}
+
+    def from_notebook_node(self, nb, resources=None, **kw):
+        """Render the page with the template; no second pass over its HTML."""
+        langinfo = nb.metadata.get("language_info", {})
+        lexer = langinfo.get("pygments_lexer", langinfo.get("name", None))
+        if lexer not in self._highlighters:
+            highlight = self.filters.get(
+                "highlight_code", Highlight2HTML(pygments_lexer=lexer, parent=self)
+            )
+            self._highlighters[lexer] = _memo_highlight(highlight)
+        resources = self._init_resources(resources)
+        self.register_filter("highlight_code", self._highlighters[lexer])
+        self.register_filter(
+            "filter_data_type",
+            WidgetsDataTypeFilter(
+                notebook_metadata=self._nb_metadata, parent=self, resources=resources
+            ),
+        )
+        return TemplateExporter.from_notebook_node(self, nb, resources, **kw)
+
+    @pass_context
+    def markdown2html(self, context, source):
+        """The ``markdown2html`` of nbconvert, made once per source and notebook folder."""
+        if context.get("cell", {}).get("attachments"):  # rare, and part of the result
+            return super().markdown2html(context, source)
+        key = (source, context.get("resources", {}).get("metadata", {}).get("path", ""))
+        if key not in self._markdown_memo:
+            if len(self._markdown_memo) >= MEMO_SIZE:
+                self._markdown_memo.clear()
+            self._markdown_memo[key] = super().markdown2html(context, source)
+        return self._markdown_memo[key]
+
+
+def _memo_highlight(highlight):
+    """``highlight`` (nbconvert's filter) with its results kept per source and language.
+
+    The cell metadata matters to nbconvert's highlighting only through its
+    ``magics_language``, which is part of the key.
+    """
+
+    @functools.lru_cache(maxsize=MEMO_SIZE)
+    def cached(source: str, language: str | None, magics: str | None) -> str:
+        return highlight(source, language, {"magics_language": magics} if magics else None)
+
+    def memo(source, language=None, metadata=None):
+        return cached(source, language, (metadata or {}).get("magics_language"))
+
+    return memo
+
+
+class FeedbackConverter(GenerateFeedback):
+    """nbgrader's ``GenerateFeedback``, for the students of :attr:`students` only.
+
+    ``BaseConverter.start`` builds the exporter (and so compiles the templates) each
+    time it runs; one ``start`` for a whole list of students builds it once. Everything
+    else (which notebooks, the destination, permissions, hooks, one failed page not
+    costing the others theirs) is nbgrader's own.
+    """
+
+    students = List(
+        Unicode(),
+        default_value=None,
+        allow_none=True,
+        help="The students whose pages are made (None: every student nbgrader finds).",
+    )
+
+    def init_notebooks(self) -> None:
+        """The notebooks nbgrader finds for the assignment, kept for :attr:`students` only."""
+        super().init_notebooks()
+        if self.students is None:
+            return
+        wanted = {
+            os.path.normpath(self._format_source(self.coursedir.assignment_id, student))
+            for student in self.students
+        }
+        self.assignments = {
+            folder: notebooks
+            for folder, notebooks in self.assignments.items()
+            if os.path.normpath(folder) in wanted
+        }
+
+
+def _feedback_for(args: tuple) -> None:
+    """One converter, one exporter and one compiled template for a chunk of students."""
+    from nbgrader.converters.base import NbGraderException
+    from nbgrader.coursedir import CourseDirectory
+
+    root, config, assignment, students = args
+    coursedir = CourseDirectory(config=config, root=root)
+    coursedir.assignment_id, coursedir.student_id = assignment, "*"
+    converter = FeedbackConverter(coursedir=coursedir, config=config, students=students)
+    converter.force = True
+    try:
+        converter.start()
+    except NbGraderException:  # nbgrader made every other page and logged this one
+        print(f"{assignment}: some feedback pages could not be made (see above)", file=sys.stderr)
+
+
+def generate_feedback(root: Path, config, assignment: str, students: list[str], jobs: int) -> None:
+    """Make the feedback pages of ``students`` with nbgrader's converter, ``jobs`` at a time.
+
+    The workers are forked from the calling process once the kit's feedback modules are
+    imported; they convert graded notebooks to HTML and run no student code.
+    """
+    import multiprocessing
+
+    workers = max(1, min(jobs, len(students) // 4))
+    chunks = [students[i::workers] for i in range(workers)]
+    work = [(str(root), config, assignment, chunk) for chunk in chunks if chunk]
+    if len(work) <= 1:
+        for item in work:
+            _feedback_for(item)
+        return
+    with multiprocessing.get_context("fork").Pool(len(work)) as pool:
+        pool.map(_feedback_for, work)

@@ -1,0 +1,137 @@
+"""One open nbgrader gradebook per process, for every step of ``make grade`` that needs one.
+
+nbgrader's preprocessors that read or write the gradebook (``OverwriteCells``,
+``OverwriteKernelspec``, ``SaveAutoGrades``, ``AssignLatePenalties``, ``GetGrades``) each
+open a new ``nbgrader.api.Gradebook`` for every notebook: a new SQLAlchemy engine, and
+nbgrader's check that every table of its schema exists. The classes here are those
+preprocessors, unchanged in what they read and write, taking the process's open
+gradebook for the notebook's ``db_url`` (:func:`shared_gradebook`) instead. Each ends its
+session when its notebook is done, so no transaction (and no SQLite lock) is held
+between notebooks while formgrader or another process use the same database.
+
+The URL is nbgrader's own: ``resources["nbgrader"]["db_url"]``, which ``make grade``
+fills from ``c.CourseDirectory.db_url`` (:func:`gradertests.course.config.gradebook_url`)
+and nbgrader's converters from their ``CourseDirectory``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+from collections.abc import Iterator
+
+from nbgrader import preprocessors as nbgrader_steps
+from nbgrader.api import Gradebook
+from nbgrader.preprocessors import NbGraderPreprocessor
+
+__all__ = [
+    "AssignLatePenalties",
+    "OverwriteCells",
+    "OverwriteKernelspec",
+    "SaveAutoGrades",
+    "close_shared_gradebooks",
+    "ids_of",
+    "notebook_session",
+    "shared_gradebook",
+]
+
+_OPEN: dict[tuple[int, str], Gradebook] = {}
+
+
+def shared_gradebook(db_url: str) -> Gradebook:
+    """The open gradebook of this process at ``db_url``, made (schema checked) on first use.
+
+    A process forked from one that holds it makes its own: a database connection is
+    never used on both sides of a fork.
+    """
+    key = (os.getpid(), db_url)
+    if key not in _OPEN:
+        _OPEN[key] = Gradebook(db_url)
+    return _OPEN[key]
+
+
+def close_shared_gradebooks() -> None:
+    """Close this process's open gradebooks (their sessions and engines)."""
+    for key in [k for k in _OPEN if k[0] == os.getpid()]:
+        _OPEN.pop(key).close()
+
+
+@contextlib.contextmanager
+def notebook_session(db_url: str) -> Iterator[Gradebook]:
+    """The shared gradebook for the work on one notebook; its session ends afterwards.
+
+    What was not committed is rolled back, as when nbgrader closes its own gradebook.
+    """
+    gradebook = shared_gradebook(db_url)
+    try:
+        yield gradebook
+    finally:
+        gradebook.db.remove()
+
+
+def ids_of(step: NbGraderPreprocessor, resources: dict) -> str:
+    """Set the ids nbgrader's steps read from ``resources``; return the gradebook URL."""
+    ids = resources["nbgrader"]
+    step.notebook_id, step.assignment_id = ids["notebook"], ids["assignment"]
+    step.student_id = ids.get("student")
+    return ids["db_url"]
+
+
+class OverwriteCells(nbgrader_steps.OverwriteCells):
+    """nbgrader's ``OverwriteCells`` on the shared gradebook."""
+
+    def preprocess(self, nb, resources):
+        """Restore locked and test cells (and missing ones) from the source notebook."""
+        with notebook_session(ids_of(self, resources)) as self.gradebook:
+            nb, resources = NbGraderPreprocessor.preprocess(self, nb, resources)
+            if self.add_missing_cells:
+                nb, resources = self.add_missing_grade_cells(nb, resources)
+                nb, resources = self.add_missing_task_cells(nb, resources)
+        return nb, resources
+
+
+class OverwriteKernelspec(nbgrader_steps.OverwriteKernelspec):
+    """nbgrader's ``OverwriteKernelspec`` on the shared gradebook."""
+
+    def preprocess(self, nb, resources):
+        """Give the notebook the kernelspec of the source notebook, when it has one."""
+        with notebook_session(ids_of(self, resources)) as gradebook:
+            kernelspec = gradebook.find_notebook(self.notebook_id, self.assignment_id).kernelspec
+        if kernelspec is not None and json.loads(kernelspec):
+            nb.metadata["kernelspec"] = json.loads(kernelspec)
+        return nb, resources
+
+
+class SaveAutoGrades(nbgrader_steps.SaveAutoGrades):
+    """nbgrader's ``SaveAutoGrades`` (its cell by cell scores and comments), shared gradebook."""
+
+    def preprocess(self, nb, resources):
+        """Save each graded cell's automatic score and each answer's automatic comment."""
+        with notebook_session(ids_of(self, resources)) as self.gradebook:
+            return NbGraderPreprocessor.preprocess(self, nb, resources)
+
+
+class AssignLatePenalties(nbgrader_steps.AssignLatePenalties):
+    """nbgrader's ``AssignLatePenalties`` on the shared gradebook."""
+
+    def preprocess(self, nb, resources):
+        """Set the notebook's late penalty from its submission's lateness (none: zero)."""
+        self.init_plugin()
+        with notebook_session(ids_of(self, resources)) as self.gradebook:
+            nb, resources = NbGraderPreprocessor.preprocess(self, nb, resources)
+            late = self.gradebook.find_submission(self.assignment_id, self.student_id)
+            notebook = self.gradebook.find_submission_notebook(
+                self.notebook_id, self.assignment_id, self.student_id
+            )
+            notebook.late_submission_penalty = None
+            if late.total_seconds_late > 0:
+                self.log.warning("%s is %s seconds late", late, late.total_seconds_late)
+                penalty = self.plugin_inst.late_submission_penalty(
+                    self.student_id, notebook.score, late.total_seconds_late
+                )
+                self.log.warning("Late submission penalty: %s", penalty)
+                if penalty is not None:
+                    notebook.late_submission_penalty = self._check_late_penalty(notebook, penalty)
+            self.gradebook.db.commit()
+        return nb, resources
