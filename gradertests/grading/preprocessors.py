@@ -9,14 +9,23 @@ whole class.
 from __future__ import annotations
 
 import functools
+import traceback
 
+import jsonschema
 import nbformat
 from nbgrader import utils
-from nbgrader.preprocessors import ClearHiddenTests, NbGraderPreprocessor
+from nbgrader.nbgraderformat import MetadataValidator, ValidationError
+from nbgrader.nbgraderformat.common import BaseMetadataValidator
+from nbgrader.preprocessors import CheckCellMetadata, ClearHiddenTests, NbGraderPreprocessor
 
 from gradertests.course.markers import markers
 
-__all__ = ["DropEmptyNbgraderMetadata", "NoScoresFromOutputs", "ClearHiddenTestsOfTestCells"]
+__all__ = [
+    "CheckCellMetadataOnce",
+    "ClearHiddenTestsOfTestCells",
+    "DropEmptyNbgraderMetadata",
+    "NoScoresFromOutputs",
+]
 
 
 def _is_test_cell(cell) -> bool:
@@ -88,3 +97,58 @@ class ClearHiddenTestsOfTestCells(ClearHiddenTests):
         if not _is_test_cell(cell):
             return cell, resources
         return super().preprocess_cell(cell, resources, cell_index)
+
+
+class _SchemaCheckedOnce(BaseMetadataValidator):
+    """The schema step of nbgrader's metadata check, the schema itself checked once.
+
+    nbgrader validates each cell's metadata with ``jsonschema.validate``, which checks
+    the schema against the JSON Schema meta-schema every time; here a validator of the
+    schema, checked when it is made, validates the cells. A cell of another schema
+    version goes to nbgrader's own step, which says it is too old or too new.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        cls = jsonschema.validators.validator_for(self.schema)
+        cls.check_schema(self.schema)
+        self._cells = cls(self.schema)
+
+    def validate_cell(self, cell) -> None:
+        """Validate the cell's nbgrader metadata against the prepared validator."""
+        meta = cell.metadata.get("nbgrader")
+        if meta is None or meta.get("schema_version", 0) != self.schema_version:
+            return super().validate_cell(cell)
+        error = jsonschema.exceptions.best_match(self._cells.iter_errors(meta))
+        if error is not None:
+            raise error
+        return None
+
+
+class _MetadataValidator(MetadataValidator, _SchemaCheckedOnce):
+    """nbgrader's validator; its schema step (the ``super()`` call) is the one above.
+
+    ``MetadataValidatorV3.validate_cell`` calls ``super().validate_cell`` for the schema
+    and then checks grade ids, points and cell types; with this base order that call
+    reaches :class:`_SchemaCheckedOnce`.
+    """
+
+
+@functools.cache
+def _metadata_validator() -> _MetadataValidator:
+    return _MetadataValidator()
+
+
+class CheckCellMetadataOnce(CheckCellMetadata):
+    """nbgrader's ``CheckCellMetadata`` with one validator per process (schema checked once)."""
+
+    def preprocess(self, nb, resources):
+        """Validate every cell's nbgrader metadata; raise nbgrader's error when one fails."""
+        try:
+            _metadata_validator().validate_nb(nb)
+        except ValidationError:
+            self.log.error(traceback.format_exc())
+            msg = "Notebook failed to validate; the nbgrader metadata may be corrupted."
+            self.log.error(msg)
+            raise ValidationError(msg) from None
+        return nb, resources
