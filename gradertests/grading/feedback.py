@@ -44,7 +44,7 @@ from nbgrader.preprocessors import GetGrades, NbGraderPreprocessor
 from traitlets import List, Unicode
 
 from gradertests.course.offline_math import inline_mathjax
-from gradertests.grading.gradebook_steps import ids_of, notebook_session
+from gradertests.grading.gradebook_steps import ids_of, notebook_session, shared_gradebook
 
 try:  # jinja2 >= 3
     from jinja2 import pass_context
@@ -317,7 +317,8 @@ def _feedback_for(args: tuple) -> None:
     converter = FeedbackConverter(coursedir=coursedir, config=config, students=students)
     converter.force = True
     try:
-        converter.start()
+        with shared_gradebook(coursedir.db_url):
+            converter.start()
     except NbGraderException:  # nbgrader made every other page and logged this one
         print(f"{assignment}: some feedback pages could not be made (see above)", file=sys.stderr)
 

@@ -2,21 +2,23 @@
 
 The gradebook is the course's ``c.CourseDirectory.db_url``
 (:func:`gradertests.course.config.gradebook_url`), so a course whose gradebook lives
-elsewhere (another SQLite file, a database server) is graded into it.
+elsewhere (another SQLite file, a database server) is graded into it. Every function here
+works on the process's one open gradebook (:mod:`gradertests.grading.gradebook_steps`), as
+the steps of the pipeline do.
 """
 
 from __future__ import annotations
 
 from gradertests.course.config import gradebook_url
 from gradertests.course.layout import Course
+from gradertests.grading.gradebook_steps import notebook_session
 
 __all__ = ["ensure_assignment", "export_grades", "register", "zero_grades"]
 
 
 def _gradebook(course: Course, config):
-    from nbgrader.api import Gradebook
-
-    return Gradebook(gradebook_url(config, course.root))
+    """The process's shared gradebook for one piece of work (its session ends after it)."""
+    return notebook_session(gradebook_url(config, course.root))
 
 
 def ensure_assignment(course: Course, config, assignment: str) -> None:

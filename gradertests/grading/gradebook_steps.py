@@ -4,10 +4,11 @@ nbgrader's preprocessors that read or write the gradebook (``OverwriteCells``,
 ``OverwriteKernelspec``, ``SaveAutoGrades``, ``AssignLatePenalties``, ``GetGrades``) each
 open a new ``nbgrader.api.Gradebook`` for every notebook: a new SQLAlchemy engine, and
 nbgrader's check that every table of its schema exists. The classes here are those
-preprocessors, unchanged in what they read and write, taking the process's open
-gradebook for the notebook's ``db_url`` (:func:`shared_gradebook`) instead. Each ends its
-session when its notebook is done, so no transaction (and no SQLite lock) is held
-between notebooks while formgrader or another process use the same database.
+preprocessors, unchanged in what they read and write, taking the gradebook a run of
+``make grade`` keeps open (:func:`shared_gradebook`) instead; outside one, each opens and
+closes its own as nbgrader's do. Each ends its session when its notebook is done, so no
+transaction (and no SQLite lock) is held between notebooks while formgrader or another
+process use the same database.
 
 The URL is nbgrader's own: ``resources["nbgrader"]["db_url"]``, which ``make grade``
 fills from ``c.CourseDirectory.db_url`` (:func:`gradertests.course.config.gradebook_url`)
@@ -30,7 +31,6 @@ __all__ = [
     "OverwriteCells",
     "OverwriteKernelspec",
     "SaveAutoGrades",
-    "close_shared_gradebooks",
     "ids_of",
     "notebook_session",
     "shared_gradebook",
@@ -39,31 +39,40 @@ __all__ = [
 _OPEN: dict[tuple[int, str], Gradebook] = {}
 
 
-def shared_gradebook(db_url: str) -> Gradebook:
-    """The open gradebook of this process at ``db_url``, made (schema checked) on first use.
+@contextlib.contextmanager
+def shared_gradebook(db_url: str) -> Iterator[Gradebook]:
+    """For the length of the block, one open gradebook at ``db_url`` for this process.
 
-    A process forked from one that holds it makes its own: a database connection is
-    never used on both sides of a fork.
+    Opened (engine made, nbgrader's schema checked) once, and closed at the end of the
+    outermost such block; every :func:`notebook_session` inside uses it. Keyed by process:
+    a worker forked inside the block opens its own, so a database connection is never
+    used on both sides of a fork.
     """
     key = (os.getpid(), db_url)
-    if key not in _OPEN:
+    opened = key not in _OPEN
+    if opened:
         _OPEN[key] = Gradebook(db_url)
-    return _OPEN[key]
-
-
-def close_shared_gradebooks() -> None:
-    """Close this process's open gradebooks (their sessions and engines)."""
-    for key in [k for k in _OPEN if k[0] == os.getpid()]:
-        _OPEN.pop(key).close()
+    try:
+        yield _OPEN[key]
+    finally:
+        if opened:
+            _OPEN.pop(key).close()
 
 
 @contextlib.contextmanager
 def notebook_session(db_url: str) -> Iterator[Gradebook]:
-    """The shared gradebook for the work on one notebook; its session ends afterwards.
+    """The gradebook for the work on one notebook; its session ends afterwards.
 
-    What was not committed is rolled back, as when nbgrader closes its own gradebook.
+    Inside :func:`shared_gradebook`, the shared one (what was not committed is rolled
+    back, as when nbgrader closes its own); elsewhere (a formgrader server, plain
+    ``nbgrader generate_feedback``) a gradebook of its own, closed afterwards, as
+    nbgrader's steps do.
     """
-    gradebook = shared_gradebook(db_url)
+    gradebook = _OPEN.get((os.getpid(), db_url))
+    if gradebook is None:
+        with Gradebook(db_url) as own:
+            yield own
+        return
     try:
         yield gradebook
     finally:

@@ -22,9 +22,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from gradertests.course.config import load_config
+from gradertests.course.config import gradebook_url, load_config
 from gradertests.course.layout import Course, present_assignments
 from gradertests.grading import gradebook, rejudge
+from gradertests.grading.gradebook_steps import shared_gradebook
 from gradertests.grading.limits import Limits, from_config
 from gradertests.grading.pipeline import CLASS_STEPS, RECORDERS, SANITIZE, ClassRun, preprocessors
 from gradertests.grading.pool import NotIsolated
@@ -124,19 +125,22 @@ def grade(
         for assignment in assignments:
             for stale in (course.root / "autograded").glob(f"*/{assignment}/{RECORD}"):
                 stale.unlink()
-    pending = []
-    for assignment in assignments:
-        gradebook.ensure_assignment(course, grading.config, assignment)
-        pending += [(assignment, student) for student in submissions(course, assignment)]
-    progress = Progress(len(pending))
-    with tempfile.TemporaryDirectory(prefix="graspkit-grade-") as scratch:
-        scheduler = Scheduler(course, limits, Path(scratch), grading.prepare, grading.record, jobs)
-        graded = scheduler.run(pending, unisolated_ok, progress.step)
-    rejudge.say_rejudged(grading.rejudged)
-    return {
-        assignment: _after_class(grading, assignment, graded, jobs, feedback)
-        for assignment in assignments
-    }
+    with shared_gradebook(gradebook_url(grading.config, course.root)):  # one for the run
+        pending = []
+        for assignment in assignments:
+            gradebook.ensure_assignment(course, grading.config, assignment)
+            pending += [(assignment, student) for student in submissions(course, assignment)]
+        progress = Progress(len(pending))
+        with tempfile.TemporaryDirectory(prefix="graspkit-grade-") as scratch:
+            scheduler = Scheduler(
+                course, limits, Path(scratch), grading.prepare, grading.record, jobs
+            )
+            graded = scheduler.run(pending, unisolated_ok, progress.step)
+        rejudge.say_rejudged(grading.rejudged)
+        return {
+            assignment: _after_class(grading, assignment, graded, jobs, feedback)
+            for assignment in assignments
+        }
 
 
 def _after_class(grading: _Grading, assignment: str, graded, jobs: int, feedback: bool) -> dict:

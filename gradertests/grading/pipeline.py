@@ -19,9 +19,6 @@ the class report.
 
 from __future__ import annotations
 
-import multiprocessing
-import os
-import sys
 from collections.abc import Callable
 
 from gradertests.course.layout import Course
@@ -29,101 +26,61 @@ from gradertests.grading import gradebook
 
 __all__ = ["CLASS_STEPS", "RECORDERS", "SANITIZE", "preprocessors"]
 
+#: The kit's steps that share one open gradebook per process (nbgrader's open their own
+#: for every notebook): :mod:`gradertests.grading.gradebook_steps`.
+SHARED = "gradertests.grading.gradebook_steps."
 SANITIZE = [
     "ClearOutput",
     "DeduplicateIds",
     "DropEmptyNbgraderMetadata",
-    "OverwriteKernelspec",
-    "OverwriteCells",
-    "CheckCellMetadata",
+    SHARED + "OverwriteKernelspec",
+    SHARED + "OverwriteCells",
+    "CheckCellMetadataOnce",
 ]
 RECORDERS = [
     "IgnorePattern",
     "LimitOutput",
     "NoScoresFromOutputs",
-    "SaveAutoGrades",
-    "AssignLatePenalties",
-    "CheckCellMetadata",
+    SHARED + "SaveAutoGrades",
+    SHARED + "AssignLatePenalties",
+    "CheckCellMetadataOnce",
 ]
 
 
 def preprocessors(config, names: list[str]) -> list:
-    """Instantiate nbgrader's preprocessors by name (or the kit's own, if it has one)."""
+    """Instantiate the steps: dotted names imported, others nbgrader's (or the kit's own).
+
+    A name without a dot is a class of :mod:`gradertests.grading.preprocessors` or else
+    of ``nbgrader.preprocessors``.
+    """
     import nbgrader.preprocessors as nbgrader_preprocessors
+    from traitlets.utils.importstring import import_item
 
     import gradertests.grading.preprocessors as own
 
-    classes = [getattr(own, name, None) or getattr(nbgrader_preprocessors, name) for name in names]
-    return [cls(config=config) for cls in classes]
+    def step(name: str):
+        if "." in name:
+            return import_item(name)
+        return getattr(own, name, None) or getattr(nbgrader_preprocessors, name)
+
+    return [step(name)(config=config) for name in names]
 
 
 # --- the class's steps -------------------------------------------------------------------
 
 
-def _feedback_converter(coursedir, config):
-    """The feedback converter of nbgrader, its HTML exporter built once instead of per student.
-
-    ``BaseConverter.start`` makes a new exporter, and so compiles the feedback templates
-    again, for every student; the rest of ``start`` is nbgrader's, unchanged.
-    """
-    from nbgrader.converters import GenerateFeedback
-
-    class FeedbackConverter(GenerateFeedback):
-        ready = False
-
-        def start(self) -> None:
-            if not self.ready:
-                super().start()
-                self.ready = True
-                return
-            self.init_notebooks()
-            here = os.getcwd()
-            os.chdir(self.coursedir.root)
-            try:
-                self.convert_notebooks()
-            finally:
-                os.chdir(here)
-
-    return FeedbackConverter(coursedir=coursedir, config=config)
-
-
-def _feedback_for(args: tuple) -> None:
-    """Run nbgrader's feedback converter, made once, for each student of a chunk."""
-    from nbgrader.coursedir import CourseDirectory
-
-    root, config, assignment, students = args
-    coursedir = CourseDirectory(config=config, root=root)
-    coursedir.assignment_id = assignment
-    converter = _feedback_converter(coursedir, config)
-    converter.force = True
-    for student in students:
-        coursedir.student_id = student
-        try:
-            converter.start()
-        except Exception as exc:  # one page that cannot be made must not cost the others theirs
-            print(f"no feedback page for {student}: {type(exc).__name__}", file=sys.stderr)
-
-
 def feedback_pages(run: ClassRun) -> None:
     """Feedback pages for the students graded in this run, with nbgrader's converter.
 
-    The workers are forked from the grading process; they convert notebooks to HTML and
+    :func:`gradertests.grading.feedback.generate_feedback`: one converter, exporter and
+    compiled template per worker; the workers are forked from the grading process and
     run no student code.
     """
     if not run.feedback:
         return
-    import nbgrader.converters  # noqa: F401  (imported once, before the workers fork)
+    from gradertests.grading.feedback import generate_feedback
 
-    students = run.fresh
-    workers = max(1, min(run.jobs, len(students) // 4))
-    chunks = [students[i::workers] for i in range(workers)]
-    work = [(str(run.course.root), run.config, run.assignment, c) for c in chunks if c]
-    if len(work) <= 1:
-        for item in work:
-            _feedback_for(item)
-        return
-    with multiprocessing.get_context("fork").Pool(len(work)) as pool:
-        pool.map(_feedback_for, work)
+    generate_feedback(run.course.root, run.config, run.assignment, run.fresh, run.jobs)
 
 
 def grades_csv(run: ClassRun) -> None:

@@ -1,0 +1,76 @@
+"""The kit's faster stand-ins for nbgrader steps decide as nbgrader's own do.
+
+``CheckCellMetadataOnce`` (schema checked once) accepts and rejects the same notebooks
+as nbgrader's ``CheckCellMetadata``; the shared gradebook of ``make grade`` is one
+gradebook inside a run and none outside it. Whole-class equality of the gradebook
+(scores, hand-grading flags) is test_class_grading's and test_feedback's.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import sys
+
+import nbformat
+import pytest
+from nbgrader.nbgraderformat import ValidationError
+from nbgrader.preprocessors import CheckCellMetadata
+
+from gradertests.course.layout import REPO_ROOT
+from gradertests.grading.gradebook_steps import notebook_session, shared_gradebook
+from gradertests.grading.preprocessors import CheckCellMetadataOnce
+
+SOURCE = REPO_ROOT / "solutions" / "01_convex_optimization" / "01_convex_optimization.ipynb"
+
+
+def _graded_cell(notebook):
+    return next(c for c in notebook.cells if c.metadata.get("nbgrader", {}).get("grade"))
+
+
+def _points_not_a_number(notebook):
+    _graded_cell(notebook).metadata.nbgrader["points"] = "three"
+
+
+def _no_points(notebook):
+    del _graded_cell(notebook).metadata.nbgrader["points"]
+
+
+def _old_schema(notebook):
+    _graded_cell(notebook).metadata.nbgrader["schema_version"] = 1
+
+
+def _nothing(notebook):
+    pass
+
+
+@pytest.mark.parametrize("damage", [_nothing, _points_not_a_number, _no_points, _old_schema])
+def test_check_cell_metadata_once_decides_as_nbgrader(damage):
+    notebook = nbformat.read(SOURCE, as_version=4)
+    damage(notebook)
+    verdicts = []
+    for step in (CheckCellMetadata(), CheckCellMetadataOnce()):
+        try:
+            step(copy.deepcopy(notebook), {})
+            verdicts.append("valid")
+        except ValidationError as error:
+            verdicts.append(str(error))
+        except Exception as error:  # nbgrader's schema-version errors
+            verdicts.append(type(error).__name__)
+    assert verdicts[0] == verdicts[1]
+    assert (verdicts[0] == "valid") == (damage is _nothing)
+
+
+def test_one_gradebook_inside_a_run_and_none_kept_outside(tmp_path, monkeypatch):
+    bin_dir = os.path.dirname(sys.executable)  # a new gradebook runs `alembic`
+    monkeypatch.setenv("PATH", bin_dir + os.pathsep + os.environ.get("PATH", ""))
+    url = f"sqlite:///{tmp_path / 'gradebook.db'}"
+    with shared_gradebook(url) as run:
+        with notebook_session(url) as first, notebook_session(url) as second:
+            assert first is run and second is run
+        with shared_gradebook(url) as nested:
+            assert nested is run
+    with notebook_session(url) as outside:
+        assert outside is not run
+    with notebook_session(url) as again:
+        assert again is not outside
