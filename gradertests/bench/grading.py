@@ -16,7 +16,7 @@ notebook and the ratio (and the autograde-alone ratio), the grader's own overhea
 core-seconds of ``make grade``, its own process and every child, less the ``cpu_seconds``
 the grade records give the students' cells)::
 
-    grader overhead: 0.18 core-s per notebook
+    grader overhead: X.XX core-s per notebook
 
 and ends with one line::
 
