@@ -9,6 +9,7 @@ gradebook inside a run and none outside it. Whole-class equality of the gradeboo
 from __future__ import annotations
 
 import copy
+import datetime
 import os
 import sys
 
@@ -74,3 +75,46 @@ def test_one_gradebook_inside_a_run_and_none_kept_outside(tmp_path, monkeypatch)
         assert outside is not run
     with notebook_session(url) as again:
         assert again is not outside
+
+
+def _late_course(path, monkeypatch) -> str:
+    """A gradebook with one submission a day late, its one graded cell scored 2 of 3."""
+    from nbgrader.api import Gradebook
+
+    bin_dir = os.path.dirname(sys.executable)  # a new gradebook runs `alembic`
+    monkeypatch.setenv("PATH", bin_dir + os.pathsep + os.environ.get("PATH", ""))
+    url = f"sqlite:///{path}"
+    with Gradebook(url) as gradebook:
+        gradebook.add_assignment("a", duedate=datetime.datetime(2027, 1, 1))
+        gradebook.add_notebook("a", "a")
+        gradebook.add_grade_cell("q", "a", "a", max_score=3, cell_type="code")
+        gradebook.add_student("s")
+        gradebook.add_submission("a", "s", timestamp=datetime.datetime(2027, 1, 2))
+        grade = gradebook.find_grade("q", "a", "a", "s")
+        grade.auto_score = 2
+        gradebook.db.commit()
+    return url
+
+
+@pytest.mark.parametrize("method", ["none", "zero"])
+def test_late_penalties_as_nbgrader_assigns_them(tmp_path, monkeypatch, method):
+    from nbgrader.api import Gradebook
+    from nbgrader.preprocessors import AssignLatePenalties as Nbgrader
+    from traitlets.config import Config
+
+    from gradertests.grading.gradebook_steps import AssignLatePenalties as Shared
+
+    config = Config()
+    config.LateSubmissionPlugin.penalty_method = method
+    penalties = []
+    for name, step in (("nbgrader", Nbgrader), ("shared", Shared)):
+        url = _late_course(tmp_path / f"{name}.db", monkeypatch)
+        resources = {"nbgrader": {"notebook": "a", "assignment": "a", "student": "s"}}
+        resources["nbgrader"]["db_url"] = url
+        with shared_gradebook(url):
+            step(config=config)(nbformat.v4.new_notebook(), resources)
+        with Gradebook(url) as gradebook:
+            penalties.append(
+                gradebook.find_submission_notebook("a", "a", "s").late_submission_penalty
+            )
+    assert penalties[0] == penalties[1] == {"none": None, "zero": 2.0}[method]
