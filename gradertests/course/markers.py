@@ -95,10 +95,19 @@ def markers(config=None) -> Markers:
     >>> markers(c).begin_solution
     'BEGIN ANSWER'
     """
+    return _from_config(config) if config is not None else _defaults()
+
+
+@functools.cache
+def _defaults() -> Markers:
+    return _from_config(None)
+
+
+def _from_config(config) -> Markers:
     from nbgrader.preprocessors import ClearHiddenTests, ClearSolutions
 
-    solutions = ClearSolutions(config=config) if config is not None else ClearSolutions()
-    hidden = ClearHiddenTests(config=config) if config is not None else ClearHiddenTests()
+    options = {} if config is None else {"config": config}
+    solutions, hidden = ClearSolutions(**options), ClearHiddenTests(**options)
     return Markers(
         solutions.begin_solution_delimeter,
         solutions.end_solution_delimeter,
@@ -113,7 +122,10 @@ def strip_rubric(text: str) -> str:
 
 
 def _nbgrader(cell) -> dict:
-    return cell.get("metadata", {}).get("nbgrader", {})
+    """A cell's nbgrader metadata; ``{}`` when it has none, or none that is a mapping."""
+    metadata = cell.get("metadata") if isinstance(cell, dict) else None
+    found = metadata.get("nbgrader") if isinstance(metadata, dict) else None
+    return found if isinstance(found, dict) else {}
 
 
 def grade_id(cell) -> str | None:
