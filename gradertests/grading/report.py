@@ -27,20 +27,21 @@ TOP_REASONS = 5
 
 
 def _histogram(name: str, scores: list[float], max_score: float) -> str:
-    """The scores of one question drawn as a histogram: a base64 PNG."""
-    import matplotlib
+    """The scores of one question drawn as a histogram: a base64 PNG.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Drawn on a bare ``Figure`` with a fixed layout: no pyplot state, no layout solver,
+    which made the report a noticeable part of a run's fixed cost.
+    """
+    from matplotlib.figure import Figure
 
-    fig, ax = plt.subplots(figsize=(3.6, 2.4))
+    fig = Figure(figsize=(3.6, 2.4))
+    fig.subplots_adjust(left=0.2, right=0.95, bottom=0.22, top=0.86)
+    ax = fig.add_subplot()
     bins = max(2, int(max_score * 2) + 1) if max_score else 2
     ax.hist(scores, bins=bins, range=(0, max_score or 1), color="tab:blue", edgecolor="white")
     ax.set(title=name, xlabel="points", ylabel="submissions")
-    fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=80)
-    plt.close(fig)
     return base64.b64encode(buffer.getvalue()).decode()
 
 
