@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, judge_known_verdict, run
+from gradertests.harness import Case, Check, Outcome, array_result, judge_known_verdict, run
 from gradertests.reference.contact_forces import (
     clear_closure,
     closure_margin,
@@ -162,32 +162,39 @@ def force_cases(seed: int) -> list[Case]:
     return cases
 
 
+def _no_forces_problem(outcome: Outcome) -> str | None:
+    """Judge a case where no forces in the pyramids balance the wrench: a ValueError is due."""
+    if not outcome.raised:
+        return "returned forces where no forces in the pyramids balance the wrench"
+    if outcome.error not in {"ValueError", "SolveError"}:
+        return f"raised {outcome.error} instead of ValueError when no forces exist"
+    return None
+
+
+def _outside_pyramids(f: np.ndarray, data: dict) -> bool:
+    """Whether some contact's block of 4 forces lies outside its friction pyramid."""
+    for i in range(f.size // 4):
+        block = f[4 * i : 4 * i + 4]
+        residual = pyramid_residual(block, data["mu"], data["gamma"], data["n"])
+        if residual > PYRAMID_TOL * (1 + np.linalg.norm(block)):
+            return True
+    return False
+
+
 def judge_forces(case: Case, outcome: Outcome) -> str | None:
     """Judge one min_norm_contact_forces outcome: balance, pyramids, least |f|^2, or the error."""
     data = case.data
     if data["status"] != "optimal":
-        if not outcome.raised:
-            return "returned forces where no forces in the pyramids balance the wrench"
-        if outcome.error not in {"ValueError", "SolveError"}:
-            return f"raised {outcome.error} instead of ValueError when no forces exist"
-        return None
+        return _no_forces_problem(outcome)
     size = data["G"].shape[1]
-    if outcome.raised:
-        return f"raised {outcome.describe_error()} where balancing forces exist"
-    f = outcome.value
-    if not isinstance(f, np.ndarray) or f.shape != (size,):
-        shape = getattr(f, "shape", type(f).__name__)
-        return f"should return an array of shape ({size},), got {shape}"
-    if not np.all(np.isfinite(f)):
-        return "returned forces holding NaN or infinity"
+    f, problem = array_result(outcome, (size,), " where balancing forces exist")
+    if problem:
+        return problem
     w = data["w"]
     if np.linalg.norm(data["G"] @ f + w) > BALANCE_TOL * (1 + np.linalg.norm(w)):
         return "the forces do not balance the wrench (G f should be -w)"
-    for i in range(size // 4):
-        block = f[4 * i : 4 * i + 4]
-        residual = pyramid_residual(block, data["mu"], data["gamma"], data["n"])
-        if residual > PYRAMID_TOL * (1 + np.linalg.norm(block)):
-            return "a contact's force is outside its friction pyramid"
+    if _outside_pyramids(f, data):
+        return "a contact's force is outside its friction pyramid"
     if f @ f > data["value"] * (1 + OBJECTIVE_RTOL) + 1e-6:
         return "the forces balance the wrench inside the pyramids, but |f|^2 is not the smallest"
     return None

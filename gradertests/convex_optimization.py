@@ -17,7 +17,16 @@ import inspect
 
 import numpy as np
 
-from gradertests.harness import Call, Case, Check, Outcome, array_result, bind, run
+from gradertests.harness import (
+    Call,
+    Case,
+    Check,
+    Outcome,
+    array_result,
+    bind,
+    magnitude,
+    run,
+)
 from gradertests.reference.convex_optimization import min_norm_point, qp_optimum
 from graspkit.problems import (
     as_rng,
@@ -35,14 +44,10 @@ OBJECTIVE_TOL = 1e-5
 POINT_TOL = 1e-5
 
 
-def _scale(value: float | np.ndarray) -> float:
-    return 1.0 + float(np.max(np.abs(value))) if np.size(value) else 1.0
-
-
 def _infeasibility(x: np.ndarray, A, b, D, e) -> str | None:
-    if A is not None and np.any(A @ x - b > FEASIBILITY_TOL * _scale(b)):
+    if A is not None and np.any(A @ x - b > FEASIBILITY_TOL * magnitude(b)):
         return "the returned x violates A x <= b"
-    if D is not None and np.any(np.abs(D @ x - e) > FEASIBILITY_TOL * _scale(e)):
+    if D is not None and np.any(np.abs(D @ x - e) > FEASIBILITY_TOL * magnitude(e)):
         return "the returned x violates D x = e"
     return None
 
@@ -71,7 +76,7 @@ def _judge_program(case: Case, outcome: Outcome, objective) -> str | None:
     if problem:
         return problem
     best = case.data["value"]
-    if objective(x) > best + OBJECTIVE_TOL * _scale(best):
+    if objective(x) > best + OBJECTIVE_TOL * magnitude(best):
         return "the returned x is feasible but its objective value is not the minimum"
     return None
 
@@ -344,9 +349,33 @@ def _formulation_problem(call: Call, case: Case) -> str | None:
             return "passes solve_qp a problem that is feasible although A x = b has no solution"
         return None
     x = case.data["x"]
-    if reference.status != "optimal" or np.linalg.norm(reference.x - x) > POINT_TOL * _scale(x):
+    if reference.status != "optimal" or np.linalg.norm(reference.x - x) > POINT_TOL * magnitude(x):
         return "passes solve_qp a QP whose solution is not the minimum-norm solution of A x = b"
     return None
+
+
+def _passes_on_what_solve_qp_did(outcome: Outcome, call: Call) -> bool:
+    """Whether the function let through the error of ``call`` or returned what it returned."""
+    if call.outcome.raised:
+        return outcome.error == call.outcome.error
+    if outcome.raised:
+        return False
+    value, found = outcome.value, call.outcome.value
+    return bool(
+        np.shape(value)
+        and np.size(value) == np.size(found)
+        and np.allclose(np.ravel(value), np.ravel(found), atol=1e-9)
+    )
+
+
+def _is_min_norm_point(value: object, case: Case) -> bool:
+    """Whether ``value`` is the minimum-norm solution of a consistent system, to POINT_TOL."""
+    x = case.data["x"]
+    return bool(
+        case.data["consistent"]
+        and np.size(value) == x.size
+        and np.linalg.norm(np.ravel(value) - x) <= POINT_TOL * magnitude(x)
+    )
 
 
 def judge_min_norm(case: Case, outcome: Outcome) -> str | None:
@@ -362,20 +391,12 @@ def judge_min_norm(case: Case, outcome: Outcome) -> str | None:
     good = [call for call, problem in zip(outcome.calls, problems, strict=True) if problem is None]
     if not good:
         return problems[-1]
-    for call in good:
-        if call.outcome.raised and outcome.error == call.outcome.error:
-            return None
-        if call.outcome.raised or outcome.raised:
-            continue
-        if np.shape(outcome.value) and np.size(outcome.value) == np.size(call.outcome.value):
-            if np.allclose(np.ravel(outcome.value), np.ravel(call.outcome.value), atol=1e-9):
-                return None
+    if any(_passes_on_what_solve_qp_did(outcome, call) for call in good):
+        return None
     if outcome.raised:
         return f"raised {outcome.describe_error()} that solve_qp did not raise"
-    x = case.data["x"]
-    if case.data["consistent"] and np.size(outcome.value) == x.size:
-        if np.linalg.norm(np.ravel(outcome.value) - x) <= POINT_TOL * _scale(x):
-            return None
+    if _is_min_norm_point(outcome.value, case):
+        return None
     return "does not return the solution that solve_qp found"
 
 

@@ -39,7 +39,7 @@ from fractions import Fraction
 import numpy as np
 import sympy
 
-from gradertests.harness import Call, Case, Check, Outcome, array_result, bind, run
+from gradertests.harness import Call, Case, Check, Outcome, array_result, bind, magnitude, run
 from gradertests.reference.grasp_map import (
     CONTACT_MODELS,
     contact_basis,
@@ -76,10 +76,6 @@ _CONTACT_MAP_SIGNATURE = _parameters("R", "p", "B")
 _GRASP_MAP_SIGNATURE = _parameters("contacts")
 _BASIS_SIGNATURE = _parameters("model")
 _CUBE_FRAMES_SIGNATURE = _parameters("r")
-
-
-def _scale(*arrays: np.ndarray) -> float:
-    return 1.0 + max(float(np.max(np.abs(a))) if np.size(a) else 0.0 for a in arrays)
 
 
 def _floats(value: object) -> np.ndarray | None:
@@ -196,7 +192,7 @@ def judge_contact_map(case: Case, outcome: Outcome) -> str | None:
     G, problem = array_result(outcome, (6, B.shape[1]))
     if problem:
         return problem
-    scale = _scale(B) * _scale(p)
+    scale = magnitude(B) * magnitude(p)
     if not np.allclose(G[FORCE], R @ B[FORCE], rtol=0, atol=RTOL * scale):
         return "the force rows are not the basis forces rotated into the object frame"
     torque_rows = hat(p) @ R @ B[FORCE] + R @ B[TORQUE]
@@ -299,7 +295,7 @@ def judge_grasp(case: Case, outcome: Outcome) -> str | None:
     G, problem = array_result(outcome, (6, columns))
     if problem:
         return problem
-    scale = _scale(*[c[1] for c in case.data["contacts"]])
+    scale = magnitude(*[c[1] for c in case.data["contacts"]])
     if _same_floats(G, case.data["G"], scale):
         return None
     own = _own_contact_maps(outcome, case.data["contacts"], scale)
@@ -359,7 +355,7 @@ def _is_zero(entry: sympy.Expr) -> bool:
 
 def _same(a: object, b: object) -> bool:
     """Whether two matrices (numbers or sympy expressions) are equal: exactly, or to RTOL."""
-    if _same_floats(a, b, _scale(_floats(b)) if _floats(b) is not None else 1.0):
+    if _same_floats(a, b, magnitude(_floats(b)) if _floats(b) is not None else 1.0):
         return True
     A, B = _sym(a), _sym(b)
     if A is None or B is None or A.shape != B.shape:

@@ -347,34 +347,36 @@ def _evenly_spaced(angles: np.ndarray, n: int) -> bool:
     return bool(np.all(np.abs(steps - 2 * np.pi * np.arange(n) / n) < 1e-7))
 
 
-def _judge_block(block, point, normal, data) -> str | None:
-    mu, center, L, n, gamma = (data[key] for key in ("mu", "center", "L", "n", "gamma"))
-    forces, torques = block[:3], block[3:]
-    along = normal @ forces
+def _along(vectors: np.ndarray, normal: np.ndarray) -> bool:
+    """Whether every column of ``vectors`` is a multiple of ``normal`` (to 1e-7)."""
+    return np.allclose(vectors, np.outer(normal, normal @ vectors), atol=1e-7)
+
+
+def _edge_force_problem(along: np.ndarray, tangential: np.ndarray, mu: float) -> str | None:
+    """Why the edges' forces (normal and tangential parts) are not a pyramid's, or None."""
     if np.allclose(along, -1.0, atol=TOL):
         return "the edges point out of the object (use the inward normals)"
     if np.any(np.abs(along - 1.0) > TOL):
         return "an edge's normal component is not 1"
-    tangential = forces - np.outer(normal, along)
     if np.any(np.abs(np.linalg.norm(tangential, axis=0) - mu) > TOL * (1 + mu)):
         return "an edge's tip is not on the circle of radius mu (inscribed pyramid)"
+    return None
+
+
+def _edge_torque_problem(forces, torques, point, normal, center, L) -> str | None:
+    """Why the edges' torques are not ((p - center) x f) / L plus torsion, or None."""
     lever = np.cross(point - center, forces.T).T
-    about_center = torques * L - lever
-    if np.allclose(torques - lever, np.outer(normal, normal @ (torques - lever)), atol=1e-7) and (
-        abs(L - 1.0) > 1e-3
-    ):
+    if _along(torques - lever, normal) and abs(L - 1.0) > 1e-3:
         return "the torques are not divided by L"
-    plain = torques * L - np.cross(point, forces.T).T
-    if (
-        np.allclose(plain, np.outer(normal, normal @ plain), atol=1e-7)
-        and np.linalg.norm(center) > 1e-3
-    ):
+    if _along(torques * L - np.cross(point, forces.T).T, normal) and np.linalg.norm(center) > 1e-3:
         return "the torques are taken about the origin, not about the centre"
-    torsion = normal @ about_center
-    if not np.allclose(about_center, np.outer(normal, torsion), atol=1e-7):
+    if not _along(torques * L - lever, normal):
         return "a torque is not ((p - center) x f) / L plus torsion about the normal"
-    x, y = tangent_basis(normal)
-    angles = np.arctan2(y @ tangential, x @ tangential)
+    return None
+
+
+def _edge_direction_problem(angles: np.ndarray, torsion: np.ndarray, n: int, gamma) -> str | None:
+    """Why the edges' tangent directions and torsions are not the model's, or None."""
     if gamma is None:
         if np.any(np.abs(torsion) > 1e-7):
             return "a point contact's torque has a torsion part"
@@ -386,6 +388,23 @@ def _judge_block(block, point, normal, data) -> str | None:
         if len(chosen) != n or not _evenly_spaced(chosen, n):
             return "the edges with torsion +gamma, or those with -gamma, are not n evenly spaced"
     return None
+
+
+def _judge_block(block, point, normal, data) -> str | None:
+    """Why one contact's block of columns is not its primitive wrenches, or None."""
+    mu, center, L, n, gamma = (data[key] for key in ("mu", "center", "L", "n", "gamma"))
+    forces, torques = block[:3], block[3:]
+    along = normal @ forces
+    tangential = forces - np.outer(normal, along)
+    problem = _edge_force_problem(along, tangential, mu) or _edge_torque_problem(
+        forces, torques, point, normal, center, L
+    )
+    if problem:
+        return problem
+    torsion = normal @ (torques * L - np.cross(point - center, forces.T).T)
+    x, y = tangent_basis(normal)
+    angles = np.arctan2(y @ tangential, x @ tangential)
+    return _edge_direction_problem(angles, torsion, n, gamma)
 
 
 def judge_grasp_wrenches(case: Case, outcome: Outcome) -> str | None:

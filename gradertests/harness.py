@@ -40,6 +40,7 @@ __all__ = [
     "as_result",
     "as_verdict",
     "array_result",
+    "magnitude",
     "judge_known_verdict",
     "bind",
     "outcome_to_wire",
@@ -179,6 +180,22 @@ def array_result(
     if not np.all(np.isfinite(value)):
         return None, "returned an array holding NaN or infinity"
     return value, None
+
+
+def magnitude(*arrays: object) -> float:
+    """1 plus the largest absolute entry of ``arrays``: the size of the numbers involved.
+
+    Tolerances of a judge are relative to it, so that large inputs are not held to a
+    tighter bound than small ones. An empty array counts as 0.
+
+    Examples
+    --------
+    >>> magnitude(np.array([1.0, -3.0]), np.array([2.0]))
+    4.0
+    >>> magnitude(np.zeros(0))
+    1.0
+    """
+    return 1.0 + max(float(np.max(np.abs(a))) if np.size(a) else 0.0 for a in arrays)
 
 
 def judge_known_verdict(case: Case, outcome: Outcome) -> str | None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ast
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -107,20 +108,9 @@ def _decode(data: Any, depth: int) -> Any:
         return data
     if not isinstance(data, dict):
         raise WireError(f"data: unexpected {type(data).__name__}")
-    if "__ndarray__" in data:
-        return _array(data.get("__ndarray__"), data.get("shape"))
-    if "__objects__" in data:
-        return _objects(data.get("__objects__"), data.get("shape"), depth)
-    if "__float__" in data:
-        return _special_float(data["__float__"])
-    if "__tuple__" in data and isinstance(data["__tuple__"], list):
-        return tuple(_decode(v, depth + 1) for v in data["__tuple__"])
-    if "__dict__" in data and isinstance(data["__dict__"], dict):
-        return {k: _decode(v, depth + 1) for k, v in data["__dict__"].items()}
-    if "__sympy__" in data:
-        return _sympy_from_srepr(data["__sympy__"])
-    if "__object__" in data:
-        return _Opaque(str(data["__object__"])[:200])
+    for marker, holds, rebuild in _MARKERS:
+        if marker in data and (holds is None or isinstance(data[marker], holds)):
+            return rebuild(data, depth)
     raise WireError(f"data: unknown encoding {sorted(data)[:5]}")
 
 
@@ -172,6 +162,31 @@ class _Opaque:
         return f"<{self.type_name}>"
 
 
+#: The markers of :func:`encode`, in the order they are looked for: each with the type
+#: its value must have (``None``: any, checked by the rebuilder) and how it is rebuilt.
+_MARKERS: tuple[tuple[str, type | None, Callable[[dict, int], Any]], ...] = (
+    ("__ndarray__", None, lambda data, _: _array(data.get("__ndarray__"), data.get("shape"))),
+    (
+        "__objects__",
+        None,
+        lambda data, depth: _objects(data.get("__objects__"), data.get("shape"), depth),
+    ),
+    ("__float__", None, lambda data, _: _special_float(data["__float__"])),
+    (
+        "__tuple__",
+        list,
+        lambda data, depth: tuple(_decode(v, depth + 1) for v in data["__tuple__"]),
+    ),
+    (
+        "__dict__",
+        dict,
+        lambda data, depth: {k: _decode(v, depth + 1) for k, v in data["__dict__"].items()},
+    ),
+    ("__sympy__", None, lambda data, _: _sympy_from_srepr(data["__sympy__"])),
+    ("__object__", None, lambda data, _: _Opaque(str(data["__object__"])[:200])),
+)
+
+
 #: Bounds on a sympy expression rebuilt from text: calls in it, digits of a number
 #: literal, and bits of all exact numbers made along the way (``Pow(3, 10**7)`` alone
 #: would take seconds to compute; a product never has more bits than its factors).
@@ -192,60 +207,84 @@ def _power_bits(base: Any, exponent: Any) -> int:
     return abs(int(exponent.p)) * bits
 
 
+#: The sympy constructors of numbers, whose arguments are bounded in size.
+_NUMBER_NAMES = frozenset({"Integer", "Rational", "Float"})
+
+
 def _sympy_from_srepr(text: str) -> Any:
     """Rebuild a sympy object from ``srepr`` text by walking its syntax tree, within bounds."""
     if not isinstance(text, str) or len(text) > _MAX_SREPR:
         raise WireError("sympy: expression text missing or too long")
-    import sympy
-
-    calls, exact_bits = 0, 0
-
-    def spend(bits: int) -> None:
-        nonlocal exact_bits
-        exact_bits += bits
-        if exact_bits > MAX_EXACT_BITS:
-            raise WireError("sympy: exact numbers too large to compute")
-
-    def number(value: Any) -> Any:
-        if isinstance(value, int) and not isinstance(value, bool):
-            if len(str(abs(value))) > MAX_SYMPY_DIGITS:
-                raise WireError("sympy: an integer with too many digits")
-            spend(value.bit_length())
-        elif isinstance(value, str) and len(value) > MAX_SYMPY_DIGITS + 30:
-            raise WireError("sympy: a number written with too many digits")
-        return value
-
-    def build(node: ast.AST) -> Any:
-        nonlocal calls
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, str, bool)):
-            return node.value
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-            return -number(build(node.operand))
-        if isinstance(node, (ast.List, ast.Tuple)):
-            return [build(e) for e in node.elts]
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-            name = node.func.id
-            if name not in _SYMPY_NAMES:
-                raise WireError(f"sympy: {name} is not an allowed constructor")
-            calls += 1
-            if calls > MAX_SYMPY_CALLS:
-                raise WireError("sympy: expression too large")
-            args = [build(a) for a in node.args]
-            kwargs = {k.arg: build(k.value) for k in node.keywords if k.arg}
-            constructor = getattr(sympy, name)
-            if name in {"Integer", "Rational", "Float"}:
-                if len(args) > 2 or (name == "Float" and len(args) == 2 and not 0 < args[1] <= 50):
-                    raise WireError("sympy: a number with too many digits of precision")
-                return constructor(*[number(a) for a in args])
-            if name == "Symbol" and not all(isinstance(v, bool) for v in kwargs.values()):
-                raise WireError("sympy: a symbol's assumptions are True or False")
-            if name == "Pow" and len(args) == 2:
-                spend(_power_bits(*args))
-            return constructor(*args, **kwargs)
-        raise WireError(f"sympy: unexpected syntax {type(node).__name__}")
-
     try:
         tree = ast.parse(text, mode="eval")
     except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:
         raise WireError("sympy: expression text is not valid") from exc
-    return build(tree.body)
+    return _SympyBuilder().build(tree.body)
+
+
+class _SympyBuilder:
+    """Builds sympy objects from an ``srepr`` syntax tree, counting the work it spends.
+
+    Only literals, negation, lists and calls of :data:`_SYMPY_NAMES` are built; the
+    calls made and the bits of exact numbers are bounded by :data:`MAX_SYMPY_CALLS` and
+    :data:`MAX_EXACT_BITS`.
+    """
+
+    def __init__(self) -> None:
+        import sympy
+
+        self.sympy = sympy
+        self.calls = 0
+        self.exact_bits = 0
+
+    def build(self, node: ast.AST) -> Any:
+        """The value of one node of the tree."""
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, str, bool)):
+            return node.value
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            return -self.number(self.build(node.operand))
+        if isinstance(node, (ast.List, ast.Tuple)):
+            return [self.build(e) for e in node.elts]
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            return self.call(node.func.id, node)
+        raise WireError(f"sympy: unexpected syntax {type(node).__name__}")
+
+    def call(self, name: str, node: ast.Call) -> Any:
+        """A call of the allowed sympy constructor ``name``, its arguments built first."""
+        if name not in _SYMPY_NAMES:
+            raise WireError(f"sympy: {name} is not an allowed constructor")
+        self.calls += 1
+        if self.calls > MAX_SYMPY_CALLS:
+            raise WireError("sympy: expression too large")
+        args = [self.build(a) for a in node.args]
+        kwargs = {k.arg: self.build(k.value) for k in node.keywords if k.arg}
+        constructor = getattr(self.sympy, name)
+        if name in _NUMBER_NAMES:
+            return constructor(*self.number_arguments(name, args))
+        if name == "Symbol" and not all(isinstance(v, bool) for v in kwargs.values()):
+            raise WireError("sympy: a symbol's assumptions are True or False")
+        if name == "Pow" and len(args) == 2:
+            self.spend(_power_bits(*args))
+        return constructor(*args, **kwargs)
+
+    def number_arguments(self, name: str, args: list) -> list:
+        """The arguments of a number constructor, refused when they are too large."""
+        if len(args) > 2 or (name == "Float" and len(args) == 2 and not 0 < args[1] <= 50):
+            raise WireError("sympy: a number with too many digits of precision")
+        return [self.number(a) for a in args]
+
+    def number(self, value: Any) -> Any:
+        """``value`` itself, refused when it is a number literal with too many digits."""
+        if isinstance(value, int) and not isinstance(value, bool):
+            if len(str(abs(value))) > MAX_SYMPY_DIGITS:
+                raise WireError("sympy: an integer with too many digits")
+            self.spend(value.bit_length())
+        elif isinstance(value, str) and len(value) > MAX_SYMPY_DIGITS + 30:
+            raise WireError("sympy: a number written with too many digits")
+        return value
+
+    def spend(self, bits: int) -> None:
+        """Count ``bits`` of exact numbers made; refuse when the total is too large."""
+        self.exact_bits += bits
+        if self.exact_bits > MAX_EXACT_BITS:
+            raise WireError("sympy: exact numbers too large to compute")

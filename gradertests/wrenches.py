@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, array_result, run
+from gradertests.harness import Case, Check, Outcome, array_result, magnitude, run
 from gradertests.reference.wrenches import (
     gravity_wrench,
     transform_wrench,
@@ -56,11 +56,6 @@ RTOL = 1e-8
 
 def _close(a: np.ndarray, b: np.ndarray, scale: float) -> bool:
     return bool(np.all(np.abs(np.asarray(a) - np.asarray(b)) <= RTOL * scale))
-
-
-def _scale(*arrays: np.ndarray) -> float:
-    """1 plus the largest entry of the given arrays: the size of the numbers involved."""
-    return 1.0 + max(float(np.max(np.abs(a))) if np.size(a) else 0.0 for a in arrays)
 
 
 # --- wrench_from_contact_force -----------------------------------------------------
@@ -111,7 +106,7 @@ def judge_contact_force(case: Case, outcome: Outcome) -> str | None:
     if problem:
         return problem
     f, R, p, expected = (case.data[k] for k in ("f", "R", "p", "F"))
-    scale = _scale(f) * _scale(p)
+    scale = magnitude(f) * magnitude(p)
     force_o = R @ f
     if not _close(F[FORCE], force_o, scale):
         if _close(F[TORQUE], force_o, scale) and _close(F[FORCE], expected[TORQUE], scale):
@@ -211,7 +206,7 @@ def judge_gravity(case: Case, outcome: Outcome) -> str | None:
     if problem:
         return problem
     expected, p_com = case.data["F"], case.data["p_com"]
-    return _gravity_problem(F, expected, p_com, _scale(expected) * _scale(p_com))
+    return _gravity_problem(F, expected, p_com, magnitude(expected) * magnitude(p_com))
 
 
 GRAVITY_WRENCH = Check("gravity_wrench", gravity_cases, judge_gravity)
@@ -284,7 +279,7 @@ def judge_transform(case: Case, outcome: Outcome) -> str | None:
         return problem
     g_ab, F_b = case.data["g_ab"], case.data["F_b"]
     R = g_ab[:3, :3]
-    scale = _scale(F_b) * _scale(g_ab)
+    scale = magnitude(F_b) * magnitude(g_ab)
     if abs(np.linalg.norm(F_a[FORCE]) - np.linalg.norm(F_b[FORCE])) > RTOL * scale:
         return "the force part does not keep the length of the force"
     if not _close(F_a[FORCE], R @ F_b[FORCE], scale):
