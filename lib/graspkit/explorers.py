@@ -35,10 +35,13 @@ pyramid_edges raised NotImplementedError (write it in its exercise first)
 
 from __future__ import annotations
 
+import dis
+import functools
 import html
+import inspect
 import io
-import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 
 import ipywidgets as widgets
 import numpy as np
@@ -182,25 +185,44 @@ def _reason(error: BaseException) -> str:
     return f"{type(error).__name__}: {text}" if text else type(error).__name__
 
 
-def _name_of(name: str, function: Callable, error: BaseException | None = None) -> str:
-    """The name to report for ``function``: its own, or for a lambda the one it called."""
-    own = getattr(function, "__name__", "<lambda>")
+def _name_of(name: str, function: Callable, raised: bool = False) -> str:
+    """The name to report for ``function``: its own, or ``name``, the explorer's for it.
+
+    A wrapper without a name of its own that ``raised`` reports the function it wraps,
+    where the failure comes from: a :func:`functools.partial` its ``func``, a lambda the
+    first function its body names (the notebook passes ``lambda G, mu, gamma:
+    is_force_closure(G, mu, gamma, N)``, whose errors are ``is_force_closure``'s).
+    """
+    own = getattr(function, "__name__", "")
     if own.isidentifier():
         return own
-    if error is not None:  # frames: _call, the callable (a lambda?), what it called...
-        called = [frame.name for frame in traceback.extract_tb(error.__traceback__)[1:3]]
-        if called and called[0] == "<lambda>":
-            called = called[1:]
-        if called and called[0].isidentifier():
-            return called[0]
+    if raised and isinstance(function, functools.partial):
+        return _name_of(name, function.func, raised)
+    if raised and own == "<lambda>":
+        return next(_functions_named_in(function), name)
     return name
+
+
+def _functions_named_in(function: Callable) -> Iterator[str]:
+    """The functions that the body of ``function`` names, in order of appearance."""
+    code = function.__code__
+    cells = dict(zip(code.co_freevars, function.__closure__ or (), strict=True))
+    for instruction in dis.get_instructions(code):
+        if instruction.opname == "LOAD_GLOBAL":
+            value = function.__globals__.get(instruction.argval)
+        elif instruction.opname == "LOAD_DEREF" and instruction.argval in cells:
+            value = cells[instruction.argval].cell_contents
+        else:
+            continue
+        if inspect.isfunction(value) or inspect.isbuiltin(value):
+            yield instruction.argval
 
 
 def _call(name: str, function: Callable | None, args: Sequence, expect: Callable):
     """Call a given function quietly: ``(value, None)``, or ``(None, why not)``.
 
-    ``name`` is the explorer's name for the function, used when the function has no
-    name of its own (a lambda) and the failure does not tell which function it called.
+    ``name`` is the explorer's name for the function, reported when the function has
+    no name of its own and, if it raised, wraps no named function (see :func:`_name_of`).
     """
     if function is None:
         return None, f"{name}: not given"
@@ -209,9 +231,9 @@ def _call(name: str, function: Callable | None, args: Sequence, expect: Callable
             value = function(*args)
     except NotImplementedError as error:
         hint = f": {error}" if str(error) else " (write it in its exercise first)"
-        return None, f"{_name_of(name, function, error)} raised NotImplementedError{hint}"
+        return None, f"{_name_of(name, function, raised=True)} raised NotImplementedError{hint}"
     except Exception as error:  # a student's function may fail in any way; say how
-        return None, f"{_name_of(name, function, error)} raised {_reason(error)}"
+        return None, f"{_name_of(name, function, raised=True)} raised {_reason(error)}"
     try:
         return expect(value), None
     except (TypeError, ValueError) as error:
@@ -429,6 +451,103 @@ def _draw_forces_bars(ax, forces: np.ndarray | None) -> None:
     ax.set(title="Contact forces (contact frames)", xlabel="component", ylabel="force")
 
 
+def _slider(value: float, low: float, high: float, step: float, description: str):
+    return widgets.FloatSlider(
+        value=value, min=low, max=high, step=step, description=description, **_SLIDER
+    )
+
+
+def _draw_contacts(ax: Axes3D, box: Box, frames: list, mu: float) -> None:
+    """The cube, each contact's frame and exact cone, and the line between the contacts."""
+    draw_box(ax, box, label="cube")
+    for i, (R, p) in enumerate(frames):
+        draw_frame(ax, R, p, length=0.4, label=f"C{i + 1}")
+        _draw_cone_at(ax, R, p, mu, height=0.8)
+    (_, p1), (_, p2) = frames
+    ax.plot(*np.column_stack([p1, p2]), "k--", linewidth=1, label="line between contacts")
+
+
+def _draw_force_arrows(ax: Axes3D, frames: list, forces, wrench: np.ndarray) -> None:
+    """The contact forces (when there are any) and the external force, on one scale."""
+    arrows = []
+    if forces is not None:
+        arrows = [R @ forces[4 * i : 4 * i + 3] for i, (R, _) in enumerate(frames)]
+    longest = max([np.linalg.norm(wrench[:3]), *map(np.linalg.norm, arrows)])
+    scale = 0.8 / longest if longest > 0 else 1.0
+    for (_, p), arrow in zip(frames, arrows, strict=False):
+        if np.linalg.norm(arrow) > 0:
+            draw_force(ax, p, arrow, scale=scale, label="contact force")
+    if np.linalg.norm(wrench[:3]) > 0:
+        draw_force(ax, [0, 0, 0], wrench[:3], scale=scale, color="black", label="external force")
+
+
+def _finish_scene(ax: Axes3D) -> None:
+    """Title, axis labels, one legend entry per label, equal axes."""
+    ax.set(title="Grasp (arrows scaled)", xlabel="x", ylabel="y", zlabel="z")
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))
+    ax.legend(unique.values(), unique.keys(), loc="upper left", fontsize=7)
+    set_equal_axes(ax)
+
+
+@dataclass(frozen=True)
+class _Grasp:
+    """The notebook's functions that :func:`grasp_explorer` calls, and how it draws them."""
+
+    grasp_map_of: Callable
+    is_force_closure: Callable | None
+    two_finger_test: Callable | None
+    min_norm_forces: Callable | None
+    exact_test: Callable | None
+    box: Box = field(default_factory=lambda: Box.cube(1.0))
+
+    def verdicts(self, G, frames: list, mu: float, gamma: float) -> list[str]:
+        """One line per force-closure test: its verdict, or why there is none."""
+        lines = []
+        tests = [("is_force_closure", self.is_force_closure, "the LP test (pyramids)")]
+        if self.exact_test is not None:
+            tests.append(("exact_test", self.exact_test, "the exact cones"))
+        for name, test, label in tests:
+            verdict, problem = (None, f"force closure by {label}: needs the grasp map")
+            if G is not None:
+                verdict, problem = _call(name, test, (G, mu, gamma), _verdict)
+            lines.append(problem or f"force closure by {label}: {_yes_no(verdict)}")
+        two, problem = _call("two_finger_test", self.two_finger_test, (frames, mu), _verdict)
+        lines.append(problem or f"the two-finger condition (sufficient): {_yes_no(two)}")
+        return lines
+
+    def forces(self, G, wrench: np.ndarray, mu: float, gamma: float):
+        """The minimum-norm contact forces and ``None``, or ``None`` and why there are none."""
+        if G is None:
+            return None, "minimum-norm contact forces: need the grasp map"
+        return _call("min_norm_forces", self.min_norm_forces, (G, wrench, mu, gamma), _vector_of(8))
+
+    def draw(
+        self, figure: Figure, mu: float, gamma: float, wrench: np.ndarray, **placement: float
+    ) -> list[str]:
+        """The grasp scene and the force bars for one setting of the sliders; status lines."""
+        frames = _contact_frames(self.box, **placement)
+        grid = figure.add_gridspec(1, 2, width_ratios=(1.5, 1.0))
+        ax = figure.add_subplot(grid[0], projection="3d")
+        bars = figure.add_subplot(grid[1])
+        _draw_contacts(ax, self.box, frames, mu)
+        G, problem = _call("grasp_map_of", self.grasp_map_of, (frames,), _matrix_of((6, 8)))
+        lines = ([problem] if problem else []) + self.verdicts(G, frames, mu, gamma)
+        forces, problem = self.forces(G, wrench, mu, gamma)
+        _draw_force_arrows(ax, frames, forces, wrench)
+        if forces is None:
+            lines.append(problem)
+        else:
+            residual = np.linalg.norm(G @ forces + wrench)
+            lines.append(
+                f"minimum-norm contact forces: |f| = {np.linalg.norm(forces):.3g}, "
+                f"|G f + w| = {residual:.1e}"
+            )
+        _draw_forces_bars(bars, forces)
+        _finish_scene(ax)
+        return lines
+
+
 def grasp_explorer(
     grasp_map_of: Callable[[list[tuple[np.ndarray, np.ndarray]]], ArrayLike],
     is_force_closure: Callable[[np.ndarray, float, float], bool] | None = None,
@@ -482,85 +601,19 @@ def grasp_explorer(
     Explorer
         Displayed when it is the last expression of a cell.
     """
-    box = Box.cube(1.0)
     wrench = as_vector(wrench, "wrench", size=6)
-
-    def slider(value: float, low: float, high: float, step: float, description: str):
-        return widgets.FloatSlider(
-            value=value, min=low, max=high, step=step, description=description, **_SLIDER
-        )
-
+    grasp = _Grasp(grasp_map_of, is_force_closure, two_finger_test, min_norm_forces, exact_test)
     controls = {
-        "x1": slider(0.0, -0.9, 0.9, 0.05, "C1 at x"),
-        "z1": slider(0.0, -0.9, 0.9, 0.05, "C1 at z"),
-        "tilt1": slider(0.0, -60.0, 60.0, 1.0, "C1 tilt (deg)"),
-        "axis1": slider(0.0, 0.0, 180.0, 15.0, "C1 tilt axis (deg)"),
-        "x2": slider(0.0, -0.9, 0.9, 0.05, "C2 at x"),
-        "z2": slider(0.0, -0.9, 0.9, 0.05, "C2 at z"),
-        "tilt2": slider(0.0, -60.0, 60.0, 1.0, "C2 tilt (deg)"),
-        "axis2": slider(0.0, 0.0, 180.0, 15.0, "C2 tilt axis (deg)"),
-        "mu": slider(mu, 0.05, 1.5, 0.05, "mu (friction)"),
-        "gamma": slider(gamma, 0.0, 0.3, 0.01, "gamma (torsion)"),
+        "x1": _slider(0.0, -0.9, 0.9, 0.05, "C1 at x"),
+        "z1": _slider(0.0, -0.9, 0.9, 0.05, "C1 at z"),
+        "tilt1": _slider(0.0, -60.0, 60.0, 1.0, "C1 tilt (deg)"),
+        "axis1": _slider(0.0, 0.0, 180.0, 15.0, "C1 tilt axis (deg)"),
+        "x2": _slider(0.0, -0.9, 0.9, 0.05, "C2 at x"),
+        "z2": _slider(0.0, -0.9, 0.9, 0.05, "C2 at z"),
+        "tilt2": _slider(0.0, -60.0, 60.0, 1.0, "C2 tilt (deg)"),
+        "axis2": _slider(0.0, 0.0, 180.0, 15.0, "C2 tilt axis (deg)"),
+        "mu": _slider(mu, 0.05, 1.5, 0.05, "mu (friction)"),
+        "gamma": _slider(gamma, 0.0, 0.3, 0.01, "gamma (torsion)"),
     }
-
-    def verdicts(G, frames, mu: float, gamma: float) -> list[str]:
-        lines = []
-        tests = [("is_force_closure", is_force_closure, "the LP test (pyramids)")]
-        if exact_test is not None:
-            tests.append(("exact_test", exact_test, "the exact cones"))
-        for name, test, label in tests:
-            verdict, problem = (None, f"force closure by {label}: needs the grasp map")
-            if G is not None:
-                verdict, problem = _call(name, test, (G, mu, gamma), _verdict)
-            lines.append(problem or f"force closure by {label}: {_yes_no(verdict)}")
-        two, problem = _call("two_finger_test", two_finger_test, (frames, mu), _verdict)
-        lines.append(problem or f"the two-finger condition (sufficient): {_yes_no(two)}")
-        return lines
-
-    def draw(figure: Figure, mu: float, gamma: float, **placement: float) -> list[str]:
-        frames = _contact_frames(box, **placement)
-        grid = figure.add_gridspec(1, 2, width_ratios=(1.5, 1.0))
-        ax = figure.add_subplot(grid[0], projection="3d")
-        bars = figure.add_subplot(grid[1])
-        draw_box(ax, box, label="cube")
-        for i, (R, p) in enumerate(frames):
-            draw_frame(ax, R, p, length=0.4, label=f"C{i + 1}")
-            _draw_cone_at(ax, R, p, mu, height=0.8)
-        (_, p1), (_, p2) = frames
-        ax.plot(*np.column_stack([p1, p2]), "k--", linewidth=1, label="line between contacts")
-        G, problem = _call("grasp_map_of", grasp_map_of, (frames,), _matrix_of((6, 8)))
-        lines = ([problem] if problem else []) + verdicts(G, frames, mu, gamma)
-        forces, problem = (None, "minimum-norm contact forces: need the grasp map")
-        if G is not None:
-            forces, problem = _call(
-                "min_norm_forces", min_norm_forces, (G, wrench, mu, gamma), _vector_of(8)
-            )
-        arrows = []
-        if forces is not None:
-            arrows = [R @ forces[4 * i : 4 * i + 3] for i, (R, _) in enumerate(frames)]
-        longest = max([np.linalg.norm(wrench[:3]), *map(np.linalg.norm, arrows)])
-        scale = 0.8 / longest if longest > 0 else 1.0
-        for (_, p), arrow in zip(frames, arrows, strict=False):
-            if np.linalg.norm(arrow) > 0:
-                draw_force(ax, p, arrow, scale=scale, label="contact force")
-        if np.linalg.norm(wrench[:3]) > 0:
-            draw_force(
-                ax, [0, 0, 0], wrench[:3], scale=scale, color="black", label="external force"
-            )
-        if forces is None:
-            lines.append(problem)
-        else:
-            residual = np.linalg.norm(G @ forces + wrench)
-            lines.append(
-                f"minimum-norm contact forces: |f| = {np.linalg.norm(forces):.3g}, "
-                f"|G f + w| = {residual:.1e}"
-            )
-        _draw_forces_bars(bars, forces)
-        ax.set(title="Grasp (arrows scaled)", xlabel="x", ylabel="y", zlabel="z")
-        handles, labels = ax.get_legend_handles_labels()
-        unique = dict(zip(labels, handles, strict=True))
-        ax.legend(unique.values(), unique.keys(), loc="upper left", fontsize=7)
-        set_equal_axes(ax)
-        return lines
-
+    draw = functools.partial(grasp.draw, wrench=wrench)
     return Explorer("A two-finger grasp of the cube", controls, draw, figsize=(11.0, 5.5))
