@@ -30,11 +30,13 @@ import argparse
 import sys
 import time
 from collections import Counter, defaultdict
+from dataclasses import dataclass, field
 
 import cvxpy as cp
 import numpy as np
 
 from gradertests.convex_optimization import (
+    MIN_NORM_SOLUTION,
     SOLVE_LP,
     SOLVE_QP,
     _lp_case,
@@ -52,6 +54,7 @@ __all__ = ["extra_lp_cases", "main"]
 
 ASSIGNMENT = "01_convex_optimization"
 CHECKS = {"solve_lp": SOLVE_LP, "solve_qp": SOLVE_QP}
+ALL_CHECKS = {**CHECKS, "min_norm_solution": MIN_NORM_SOLUTION}
 
 
 def extra_lp_cases(seed: int) -> list[Case]:
@@ -133,60 +136,68 @@ def _answers() -> dict:
     return answer_namespace(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the bench and print failures per kind, times and the overhead ratio."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--problems", type=int, default=10_000, help="problems to solve")
-    parser.add_argument("--seed", type=int, default=0, help="first seed")
-    parser.add_argument(
-        "--compare-every", type=int, default=10, help="time solve_problem on every k-th LP/QP"
-    )
-    args = parser.parse_args(argv)
-    namespace = _answers()
-    builders = {
-        "solve_lp": lambda s: lp_cases(s) + extra_lp_cases(s),
-        "solve_qp": qp_cases,
-        "min_norm_solution": min_norm_cases,
-    }
-    from gradertests.convex_optimization import MIN_NORM_SOLUTION
+#: The cases each graded function is run on, by function.
+BUILDERS = {
+    "solve_lp": lambda seed: lp_cases(seed) + extra_lp_cases(seed),
+    "solve_qp": qp_cases,
+    "min_norm_solution": min_norm_cases,
+}
 
-    checks = {**CHECKS, "min_norm_solution": MIN_NORM_SOLUTION}
-    counts, failures, reasons = Counter(), Counter(), defaultdict(Counter)
-    totals, bare_wrong = Counter(), Counter()
-    solved, seed, start = 0, args.seed, time.perf_counter()
-    while solved < args.problems:
-        for function, build in builders.items():
-            with quiet():
-                cases = build(seed)[: args.problems - solved]
-                outcomes = evaluate(namespace[function], cases, checks[function].spies)
-                for case, outcome in zip(cases, outcomes, strict=True):
-                    counts[case.kind] += 1
-                    problem = checks[function].judge_case(case, outcome)
-                    if problem is not None:
-                        failures[case.kind] += 1
-                        reasons[case.kind][problem] += 1
-                    if function in CHECKS and sum(counts.values()) % args.compare_every == 0:
-                        _compare(function, case, totals, bare_wrong)
-            solved += len(cases)
-            if solved // 500 > (solved - len(cases)) // 500:
-                print(
-                    f"{solved} problems, {sum(failures.values())} failures, "
-                    f"{time.perf_counter() - start:.0f} s",
-                    file=sys.stderr,
-                    flush=True,
-                )
-            if solved >= args.problems:
-                break
-        seed += 1
-    elapsed = time.perf_counter() - start
+
+@dataclass
+class _Tally:
+    """What a run counted: problems and failures per kind, compared solves and their times."""
+
+    compare_every: int
+    counts: Counter = field(default_factory=Counter)
+    failures: Counter = field(default_factory=Counter)
+    reasons: defaultdict = field(default_factory=lambda: defaultdict(Counter))
+    totals: Counter = field(default_factory=Counter)
+    bare_wrong: Counter = field(default_factory=Counter)
+
+    def record(self, function: str, case: Case, outcome: Outcome) -> None:
+        """Judge one outcome; on every ``compare_every``-th LP or QP, time the solves too."""
+        self.counts[case.kind] += 1
+        problem = ALL_CHECKS[function].judge_case(case, outcome)
+        if problem is not None:
+            self.failures[case.kind] += 1
+            self.reasons[case.kind][problem] += 1
+        if function in CHECKS and sum(self.counts.values()) % self.compare_every == 0:
+            _compare(function, case, self.totals, self.bare_wrong)
+
+    def total(self, name: str) -> float:
+        """The time of ``name`` over both paths (optimal and no optimum)."""
+        return sum(v for (key, _), v in self.totals.items() if key == name)
+
+
+def _run_cases(namespace: dict, function: str, cases: list[Case], tally: _Tally) -> None:
+    with quiet():
+        outcomes = evaluate(namespace[function], cases, ALL_CHECKS[function].spies)
+        for case, outcome in zip(cases, outcomes, strict=True):
+            tally.record(function, case, outcome)
+
+
+def _progress(solved: int, batch: int, tally: _Tally, start: float) -> None:
+    """Every 500 problems, a line on stderr."""
+    if solved // 500 > (solved - batch) // 500:
+        print(
+            f"{solved} problems, {sum(tally.failures.values())} failures, "
+            f"{time.perf_counter() - start:.0f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def _print_report(tally: _Tally, solved: int, elapsed: float, seeds: tuple[int, int]) -> None:
     print(f"{'kind':<72} {'problems':>8} {'failures':>8}")
-    for kind, count in counts.items():
-        print(f"{kind:<72} {count:>8} {failures[kind]:>8}")
-        for reason, times in reasons[kind].most_common(3):
+    for kind, count in tally.counts.items():
+        print(f"{kind:<72} {count:>8} {tally.failures[kind]:>8}")
+        for reason, times in tally.reasons[kind].most_common(3):
             print(f"    {times} x {reason}")
+    totals = tally.totals
     compared = int(totals["compared", "optimal"] + totals["compared", "no optimum"])
     print(f"bare problem.solve() (cvxpy's default) wrong, of {compared} LPs/QPs compared:")
-    for what, times in bare_wrong.most_common() or [("none", 0)]:
+    for what, times in tally.bare_wrong.most_common() or [("none", 0)]:
         print(f"    {times} x {what}")
     print("time of solve_problem / time of a bare problem.solve() on the same problems:")
     for baseline in ("same solver", "bare"):
@@ -195,16 +206,41 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"    {baseline:<11} {path:<10}: {mine / other:.2f}x ({mine:.1f} s / {other:.1f} s)"
             )
-
-    def total(name: str) -> float:  # over both paths
-        return sum(v for (key, _), v in totals.items() if key == name)
-
     print(
-        f"solver bench: {sum(failures.values())} failures in {solved} problems "
-        f"({elapsed:.1f} s, seeds {args.seed}..{seed - 1}); solve_problem / bare solve with "
-        f"the same solver: {total('solve_problem') / total('same solver'):.2f}x, / cvxpy's "
-        f"default: {total('solve_problem') / total('bare'):.2f}x"
+        f"solver bench: {sum(tally.failures.values())} failures in {solved} problems "
+        f"({elapsed:.1f} s, seeds {seeds[0]}..{seeds[1]}); solve_problem / bare solve with "
+        f"the same solver: {tally.total('solve_problem') / tally.total('same solver'):.2f}x, "
+        f"/ cvxpy's default: {tally.total('solve_problem') / tally.total('bare'):.2f}x"
     )
+
+
+def _arguments(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problems", type=int, default=10_000, help="problems to solve")
+    parser.add_argument("--seed", type=int, default=0, help="first seed")
+    parser.add_argument(
+        "--compare-every", type=int, default=10, help="time solve_problem on every k-th LP/QP"
+    )
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the bench and print failures per kind, times and the overhead ratio."""
+    args = _arguments(argv)
+    namespace = _answers()
+    tally = _Tally(args.compare_every)
+    solved, seed, start = 0, args.seed, time.perf_counter()
+    while solved < args.problems:
+        for function, build in BUILDERS.items():
+            with quiet():
+                cases = build(seed)[: args.problems - solved]
+            _run_cases(namespace, function, cases, tally)
+            solved += len(cases)
+            _progress(solved, len(cases), tally, start)
+            if solved >= args.problems:
+                break
+        seed += 1
+    _print_report(tally, solved, time.perf_counter() - start, (args.seed, seed - 1))
     return 0
 
 
