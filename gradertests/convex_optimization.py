@@ -13,8 +13,6 @@ value are known before anything is solved.
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 
 from gradertests.harness import (
@@ -24,6 +22,7 @@ from gradertests.harness import (
     Outcome,
     array_result,
     bind,
+    helper_signature,
     magnitude,
     run,
 )
@@ -303,14 +302,7 @@ def check_solve_qp(solve_qp, seed: int) -> None:
 
 # --- min_norm_solution -----------------------------------------------------------
 
-_QP_SIGNATURE = inspect.Signature(
-    [inspect.Parameter("Q", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
-    + [inspect.Parameter("q", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
-    + [
-        inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None)
-        for name in ("A", "b", "D", "e")
-    ]
-)
+_QP_SIGNATURE = helper_signature("Q", "q", optional=("A", "b", "D", "e"))
 
 
 def min_norm_cases(seed: int) -> list[Case]:

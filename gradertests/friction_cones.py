@@ -11,11 +11,18 @@ is right, and against the student's own ``pyramid_edges`` when they build on it.
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 
-from gradertests.harness import Case, Check, Outcome, array_result, as_verdict, bind, run
+from gradertests.harness import (
+    Case,
+    Check,
+    Outcome,
+    array_result,
+    as_verdict,
+    bind,
+    helper_signature,
+    run,
+)
 from gradertests.reference.friction_cones import (
     edge_angles,
     in_friction_cone,
@@ -188,9 +195,7 @@ def check_pyramid_edges(pyramid_edges, seed: int) -> None:
 
 # --- soft_finger_edges -------------------------------------------------------------
 
-_PYRAMID_SIGNATURE = inspect.Signature(
-    [inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD) for name in ("mu", "n")]
-)
+_PYRAMID_SIGNATURE = helper_signature("mu", "n")
 
 
 def soft_finger_cases(seed: int) -> list[Case]:

@@ -8,11 +8,9 @@ parameters, and compares matrices of numbers to :data:`RTOL`.
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 
-from gradertests.harness import Call, Outcome, bind
+from gradertests.harness import Call, Outcome, bind, helper_signature
 
 __all__ = ["RTOL", "floats", "same_floats", "helper_calls"]
 
@@ -20,15 +18,10 @@ __all__ = ["RTOL", "floats", "same_floats", "helper_calls"]
 RTOL = 1e-8
 
 
-def _parameters(*names: str) -> inspect.Signature:
-    kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
-    return inspect.Signature([inspect.Parameter(name, kind) for name in names])
-
-
-_CONTACT_MAP_SIGNATURE = _parameters("R", "p", "B")
-_GRASP_MAP_SIGNATURE = _parameters("contacts")
-_BASIS_SIGNATURE = _parameters("model")
-_CUBE_FRAMES_SIGNATURE = _parameters("r")
+_CONTACT_MAP_SIGNATURE = helper_signature("R", "p", "B")
+_GRASP_MAP_SIGNATURE = helper_signature("contacts")
+_BASIS_SIGNATURE = helper_signature("model")
+_CUBE_FRAMES_SIGNATURE = helper_signature("r")
 
 
 def floats(value: object) -> np.ndarray | None:

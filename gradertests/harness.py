@@ -43,6 +43,7 @@ __all__ = [
     "magnitude",
     "judge_known_verdict",
     "bind",
+    "helper_signature",
     "outcome_to_wire",
     "outcome_from_wire",
 ]
@@ -314,6 +315,20 @@ def run(check: Check, func: Callable[..., Any], seed: int) -> None:
     """
     verdict = verdict_of(check, func, seed)
     print(verdict.reason, file=sys.stdout if verdict.passed else sys.stderr)
+
+
+def helper_signature(*names: str, optional: Sequence[str] = ()) -> inspect.Signature:
+    """A helper's signature for :func:`bind`: ``names`` required, ``optional`` default to None.
+
+    Examples
+    --------
+    >>> helper_signature("Q", "q", optional=("A", "b"))
+    <Signature (Q, q, A=None, b=None)>
+    """
+    kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
+    required = [inspect.Parameter(name, kind) for name in names]
+    defaulted = [inspect.Parameter(name, kind, default=None) for name in optional]
+    return inspect.Signature(required + defaulted)
 
 
 def bind(signature: inspect.Signature, call: Call) -> dict[str, Any] | None:
