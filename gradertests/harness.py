@@ -40,8 +40,10 @@ __all__ = [
     "as_result",
     "as_verdict",
     "array_result",
+    "magnitude",
     "judge_known_verdict",
     "bind",
+    "helper_signature",
     "outcome_to_wire",
     "outcome_from_wire",
 ]
@@ -181,6 +183,22 @@ def array_result(
     return value, None
 
 
+def magnitude(*arrays: object) -> float:
+    """1 plus the largest absolute entry of ``arrays``: the size of the numbers involved.
+
+    Tolerances of a judge are relative to it, so that large inputs are not held to a
+    tighter bound than small ones. An empty array counts as 0.
+
+    Examples
+    --------
+    >>> magnitude(np.array([1.0, -3.0]), np.array([2.0]))
+    4.0
+    >>> magnitude(np.zeros(0))
+    1.0
+    """
+    return 1.0 + max(float(np.max(np.abs(a))) if np.size(a) else 0.0 for a in arrays)
+
+
 def judge_known_verdict(case: Case, outcome: Outcome) -> str | None:
     """Judge a force-closure answer on a case whose verdict, ``case.data["expected"]``, is clear.
 
@@ -297,6 +315,20 @@ def run(check: Check, func: Callable[..., Any], seed: int) -> None:
     """
     verdict = verdict_of(check, func, seed)
     print(verdict.reason, file=sys.stdout if verdict.passed else sys.stderr)
+
+
+def helper_signature(*names: str, optional: Sequence[str] = ()) -> inspect.Signature:
+    """A helper's signature for :func:`bind`: ``names`` required, ``optional`` default to None.
+
+    Examples
+    --------
+    >>> helper_signature("Q", "q", optional=("A", "b"))
+    <Signature (Q, q, A=None, b=None)>
+    """
+    kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
+    required = [inspect.Parameter(name, kind) for name in names]
+    defaulted = [inspect.Parameter(name, kind, default=None) for name in optional]
+    return inspect.Signature(required + defaulted)
 
 
 def bind(signature: inspect.Signature, call: Call) -> dict[str, Any] | None:
