@@ -45,7 +45,7 @@ from gradertests.fixtures.hostile import ASSIGNMENT as HOSTILE_ASSIGNMENT
 from gradertests.fixtures.hostile import HOSTILE
 from gradertests.grading import RECORD
 
-__all__ = ["synthetic_class", "main"]
+__all__ = ["class_arguments", "main", "populate", "synthetic_class"]
 
 #: Tamper attempts that plain nbgrader survives in reasonable time.
 CHEAP_HOSTILE = {
@@ -70,7 +70,17 @@ def synthetic_class(assignment: str, students: int) -> dict[str, Submission]:
     return {f"student{i:03d}": kinds[i % len(kinds)] for i in range(students)}
 
 
-def _populate(course: Course, classes: dict[str, dict[str, Submission]]) -> None:
+def class_arguments(description: str) -> argparse.ArgumentParser:
+    """The options every class benchmark takes: the assignments, the class size, the jobs."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
+    parser.add_argument("--students", type=int, default=40)
+    parser.add_argument("--jobs", type=int, default=None)
+    return parser
+
+
+def populate(course: Course, classes: dict[str, dict[str, Submission]]) -> None:
+    """Release each assignment in ``course`` and submit its synthetic class."""
     for assignment, submissions in classes.items():
         release = nbformat.read(course.generate_release(assignment), 4)
         solution = nbformat.read(course.path("solutions", assignment), 4)
@@ -110,18 +120,14 @@ def _cells_core_seconds(course: Course) -> float:
 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark and print its figures."""
-    parser = argparse.ArgumentParser(description="Serial nbgrader autograde against make grade.")
-    parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
-    parser.add_argument("--students", type=int, default=40)
-    parser.add_argument("--jobs", type=int, default=None)
-    args = parser.parse_args(argv)
+    args = class_arguments("Serial nbgrader autograde against make grade.").parse_args(argv)
     assignments = args.assignments or present_assignments()
     classes = {a: synthetic_class(a, args.students) for a in assignments}
     notebooks = sum(len(c) for c in classes.values())
     with tempfile.TemporaryDirectory(prefix="graspkit-bench-") as scratch:
         plain, fast = Course.create(Path(scratch) / "plain"), Course.create(Path(scratch) / "fast")
-        _populate(plain, classes)
-        _populate(fast, classes)
+        populate(plain, classes)
+        populate(fast, classes)
         print(f"synthetic class: {args.students} students x {len(assignments)} assignments")
         serial_wall = serial_cpu = autograde_wall = 0.0
         nbgrader = str(Path(sys.executable).parent / "nbgrader")

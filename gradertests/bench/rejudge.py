@@ -16,16 +16,12 @@ A benchmark, not a test: nothing here asserts on time.
 
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 from pathlib import Path
 
-import nbformat
-
-from gradertests.bench.grading import synthetic_class
+from gradertests.bench.grading import class_arguments, populate, synthetic_class
 from gradertests.course.layout import Course, present_assignments
-from gradertests.course.submissions import build_submission
 from gradertests.grading import grade, hidden, submission
 from gradertests.grading.record import RECORD, read_record
 
@@ -51,19 +47,11 @@ def _timed_grade(course: Course, assignments: list[str], jobs, **options) -> tup
 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark and print its figures."""
-    parser = argparse.ArgumentParser(description="Rejudging from records against a regrade.")
-    parser.add_argument("assignments", nargs="*", help="assignment ids (default: all present)")
-    parser.add_argument("--students", type=int, default=40)
-    parser.add_argument("--jobs", type=int, default=None)
-    args = parser.parse_args(argv)
+    args = class_arguments("Rejudging from records against a full regrade.").parse_args(argv)
     assignments = args.assignments or present_assignments()
     with tempfile.TemporaryDirectory(prefix="graspkit-bench-rejudge-") as scratch:
         course = Course.create(Path(scratch) / "course")
-        for assignment in assignments:
-            release = nbformat.read(course.generate_release(assignment), 4)
-            solution = nbformat.read(course.path("solutions", assignment), 4)
-            for student, kind in synthetic_class(assignment, args.students).items():
-                course.submit(student, assignment, build_submission(release, solution, kind))
+        populate(course, {a: synthetic_class(a, args.students) for a in assignments})
         first, _ = _timed_grade(course, assignments, args.jobs)
         print(f"  make grade, first time: {first:.1f} s")
         checks = submission._judging_inputs()
