@@ -242,7 +242,8 @@ class FeedbackExporter(HTMLExporter):
                 notebook_metadata=self._nb_metadata, parent=self, resources=resources
             ),
         )
-        return TemplateExporter.from_notebook_node(self, nb, resources, **kw)
+        page, resources = TemplateExporter.from_notebook_node(self, nb, resources, **kw)
+        return _plain_apostrophes(page), resources
 
     @pass_context
     def markdown2html(self, context, source):
@@ -255,6 +256,23 @@ class FeedbackExporter(HTMLExporter):
                 self._markdown_memo.clear()
             self._markdown_memo[key] = super().markdown2html(context, source)
         return self._markdown_memo[key]
+
+
+def _plain_apostrophes(page: str) -> str:
+    """The page with apostrophes written as themselves, as nbconvert's last pass left them.
+
+    nbconvert's ``escape_html`` and jinja's autoescape write ``'`` as ``&#x27;`` and
+    ``&#39;``; the BeautifulSoup pass this exporter leaves out wrote them back as ``'``,
+    so a reason reads the same in the page's source as on screen. A student's own text
+    ``&#39;`` is escaped to ``&amp;#39;`` first, so it is not touched; every attribute of
+    the templates is in double quotes.
+
+    Examples
+    --------
+    >>> _plain_apostrophes("<td>raised KeyError(&#x27;x&#39;)</td> &amp;#39;")
+    "<td>raised KeyError('x')</td> &amp;#39;"
+    """
+    return page.replace("&#x27;", "'").replace("&#39;", "'")
 
 
 def _memo_highlight(highlight):
