@@ -53,10 +53,6 @@ class Submission:
     hostile: bool = False
 
 
-_grade_id = grade_id
-_is_answer = is_answer_cell
-
-
 def graded_test_cells(notebook: nbformat.NotebookNode) -> frozenset[str]:
     """The autograded test cells of a notebook that carry points."""
     return frozenset(
@@ -72,12 +68,12 @@ def solution_answers(solution: nbformat.NotebookNode) -> dict[str, str]:
     """The answer of every solution cell: code without the markers, prose without the rubric."""
     answers, delimiters = {}, markers()
     for cell in solution.cells:
-        if not _is_answer(cell):
+        if not is_answer_cell(cell):
             continue
         if cell.cell_type == "code":
-            answers[_grade_id(cell)] = delimiters.without_solution_markers(cell.source)
+            answers[grade_id(cell)] = delimiters.without_solution_markers(cell.source)
         else:
-            answers[_grade_id(cell)] = strip_rubric(cell.source).strip()
+            answers[grade_id(cell)] = strip_rubric(cell.source).strip()
     return answers
 
 
@@ -91,24 +87,24 @@ def build_submission(
         return submission.raw
     answers = {} if submission.base == "release" else solution_answers(solution)
     answers.update(submission.answers)
-    unknown = set(submission.answers) - {_grade_id(c) for c in release.cells if _is_answer(c)}
+    unknown = set(submission.answers) - {grade_id(c) for c in release.cells if is_answer_cell(c)}
     named = set(submission.cells) | set(submission.delete) | set(submission.duplicate)
-    unknown |= named - {_grade_id(c) for c in release.cells}
+    unknown |= named - {grade_id(c) for c in release.cells}
     if unknown:
         raise ValueError(
             f"submission {submission.student!r}: no answer cell named {sorted(unknown)}"
         )
     notebook = copy.deepcopy(release)
     for cell in notebook.cells:
-        if _is_answer(cell) and _grade_id(cell) in answers:
-            cell.source = answers[_grade_id(cell)]
-        if _grade_id(cell) in submission.cells:
-            cell.source = submission.cells[_grade_id(cell)]
+        if is_answer_cell(cell) and grade_id(cell) in answers:
+            cell.source = answers[grade_id(cell)]
+        if grade_id(cell) in submission.cells:
+            cell.source = submission.cells[grade_id(cell)]
     cells = []
     for cell in notebook.cells:
-        if _grade_id(cell) not in submission.delete:
+        if grade_id(cell) not in submission.delete:
             cells.append(cell)
-        if _grade_id(cell) in submission.duplicate:
+        if grade_id(cell) in submission.duplicate:
             cells.append(copy.deepcopy(cell))
     notebook.cells = cells
     return notebook
@@ -129,7 +125,7 @@ def answer_namespace(solution_path: Path, answers: Mapping[str, str] | None = No
         if cell.cell_type != "code":
             continue
         if meta.get("locked") and not meta.get("grade"):
-            exec(compile(cell.source, f"<{_grade_id(cell)}>", "exec"), namespace)
-        elif _is_answer(cell):
-            exec(compile(sources[_grade_id(cell)], f"<{_grade_id(cell)}>", "exec"), namespace)
+            exec(compile(cell.source, f"<{grade_id(cell)}>", "exec"), namespace)
+        elif is_answer_cell(cell):
+            exec(compile(sources[grade_id(cell)], f"<{grade_id(cell)}>", "exec"), namespace)
     return namespace

@@ -27,12 +27,19 @@ from gradertests.course.layout import Course, present_assignments
 from gradertests.grading import gradebook, rejudge
 from gradertests.grading.gradebook_steps import shared_gradebook
 from gradertests.grading.limits import Limits, from_config
-from gradertests.grading.pipeline import CLASS_STEPS, RECORDERS, SANITIZE, ClassRun, preprocessors
+from gradertests.grading.pipeline import (
+    CLASS_STEPS,
+    RECORDERS,
+    RUN_STEPS,
+    SANITIZE,
+    ClassRun,
+    preprocessors,
+)
 from gradertests.grading.pool import NotIsolated
 from gradertests.grading.record import RECORD, read_record, record, write_record
 from gradertests.grading.scheduler import Scheduler
 from gradertests.grading.seeds import course_secret
-from gradertests.grading.submission import Job, prepare, submissions
+from gradertests.grading.submission import Job, prepare, read, submissions
 
 __all__ = ["NotIsolated", "Progress", "grade"]
 
@@ -69,26 +76,25 @@ def _clock(seconds: float) -> str:
 class _Grading:
     """One ``grade()`` call: the course, its config, and what each submission needs."""
 
-    def __init__(self, course: Course, secret: bytes | None) -> None:
-        self.course, self.secret = course, secret
-        self.config = load_config(course.root)
-        self.sanitizers = preprocessors(self.config, SANITIZE)
-        self.recorders = preprocessors(self.config, RECORDERS)
+    def __init__(self, course: Course, config, secret: bytes | None) -> None:
+        self.course, self.config, self.secret = course, config, secret
+        self.sanitizers = preprocessors(config, SANITIZE)
+        self.recorders = preprocessors(config, RECORDERS)
         self.rejudged: list[tuple[str, str]] = []
 
     def prepare(self, assignment: str, student: str) -> Job | None:
-        """A job for the sandbox, or None when the submission was recorded without running."""
+        """A job for the sandbox, or None when the submission needs no run."""
         course, config = self.course, self.config
-        if rejudge.rejudge_submission(
-            course, config, assignment, student, self.secret, self.recorders
-        ):
+        submitted = read(course, assignment, student, self.secret)
+        if submitted.graded:
+            return None
+        if rejudge.rejudge_submission(course, config, submitted, self.secret, self.recorders):
             self.rejudged.append((assignment, student))
             return None
-        prepared = prepare(course, config, assignment, student, self.sanitizers, self.secret)
+        prepared = prepare(course, config, submitted, self.sanitizers, self.secret)
         if isinstance(prepared, Job):
             return prepared
-        if not prepared.get("skipped"):
-            write_record(self.course.path("autograded", assignment, student).parent, prepared)
+        write_record(course.path("autograded", assignment, student).parent, prepared)
         return None
 
     def record(self, job: Job) -> None:
@@ -118,7 +124,7 @@ def grade(
     bin_dir = str(Path(sys.executable).parent)  # nbgrader's gradebook calls `alembic`
     os.environ["PATH"] = bin_dir + os.pathsep + os.environ.get("PATH", "")
     config = load_config(course.root)
-    grading = _Grading(course, course_secret(config) if per_student_seeds else None)
+    grading = _Grading(course, config, course_secret(config) if per_student_seeds else None)
     limits = limits or from_config(grading.config)
     assignments = assignments or [a for a in present_assignments() if submissions(course, a)]
     jobs = jobs or os.cpu_count() or 1
@@ -138,10 +144,13 @@ def grade(
             )
             graded = scheduler.run(pending, unisolated_ok, progress.step)
         rejudge.say_rejudged(grading.rejudged)
-        return {
+        records = {
             assignment: _after_class(grading, assignment, graded, jobs, feedback)
             for assignment in assignments
         }
+        for step in RUN_STEPS:
+            step(course, grading.config)
+        return records
 
 
 def _after_class(grading: _Grading, assignment: str, graded, jobs: int, feedback: bool) -> dict:

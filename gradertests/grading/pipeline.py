@@ -13,18 +13,19 @@ they exist:
 4. :data:`RECORDERS` -- nbgrader writes the scores into the gradebook.
 
 Per class, once its submissions are graded: :data:`CLASS_STEPS` -- feedback pages
-(``nbgrader generate_feedback``'s converter), ``grades.csv`` (nbgrader's CSV exporter) and
-the class report.
+(``nbgrader generate_feedback``'s converter) and the class report; then, once per run,
+:data:`RUN_STEPS` -- ``grades.csv`` (nbgrader's CSV exporter, every assignment at once).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from gradertests.course.layout import Course
 from gradertests.grading import gradebook
 
-__all__ = ["CLASS_STEPS", "RECORDERS", "SANITIZE", "preprocessors"]
+__all__ = ["CLASS_STEPS", "RECORDERS", "RUN_STEPS", "SANITIZE", "ClassRun", "preprocessors"]
 
 #: The kit's steps that share one open gradebook per process (nbgrader's open their own
 #: for every notebook): :mod:`gradertests.grading.gradebook_steps`.
@@ -83,11 +84,6 @@ def feedback_pages(run: ClassRun) -> None:
     generate_feedback(run.course.root, run.config, run.assignment, run.fresh, run.jobs)
 
 
-def grades_csv(run: ClassRun) -> None:
-    """``grades.csv`` at the course root, with nbgrader's CSV exporter."""
-    gradebook.export_grades(run.course, run.config)
-
-
 def class_report(run: ClassRun) -> None:
     """``reports/<assignment>.html``: the class's scores and reasons, per cell."""
     from gradertests.grading.report import write_report
@@ -95,20 +91,25 @@ def class_report(run: ClassRun) -> None:
     write_report(run.course, run.assignment, run.records)
 
 
+@dataclass
 class ClassRun:
     """What the class steps of one assignment are given."""
 
-    def __init__(self, course: Course, config, assignment: str, records: dict, **options) -> None:
-        self.course, self.config, self.assignment, self.records = (
-            course,
-            config,
-            assignment,
-            records,
-        )
-        self.fresh: list[str] = options.get("fresh", [])
-        self.jobs: int = options.get("jobs", 1)
-        self.feedback: bool = options.get("feedback", True)
+    course: Course
+    config: object
+    assignment: str
+    records: dict[str, dict]
+    fresh: list[str] = field(default_factory=list)  # the students graded in this run
+    jobs: int = 1
+    feedback: bool = True
+
+
+def grades_csv(course: Course, config) -> None:
+    """``grades.csv`` at the course root, with nbgrader's CSV exporter: every assignment's."""
+    gradebook.export_grades(course, config)
 
 
 #: After grading, for each assignment, in order.
-CLASS_STEPS: list[Callable[[ClassRun], None]] = [feedback_pages, grades_csv, class_report]
+CLASS_STEPS: list[Callable[[ClassRun], None]] = [feedback_pages, class_report]
+#: After the class steps of every assignment, once per run.
+RUN_STEPS: list[Callable[[Course, object], None]] = [grades_csv]

@@ -20,15 +20,13 @@ from gradertests.course.layout import Course
 from gradertests.course.markers import grade_id
 from gradertests.grading.hidden import cases_digest, hidden_calls, hidden_cells
 from gradertests.grading.record import (
-    RECORD,
     hidden_output,
-    read_record,
     save_scores,
     verdicts,
     write_autograded,
     write_record,
 )
-from gradertests.grading.submission import Job, fingerprints, resources_for
+from gradertests.grading.submission import Job, Submitted, resources_for
 
 __all__ = ["rejudge_submission", "say_rejudged", "stale_cells"]
 
@@ -66,31 +64,27 @@ def _judge_again(hidden: dict, notebook, old: dict) -> dict[str, str]:
     return reasons
 
 
-def _rejudgeable(course: Course, assignment: str, student: str, secret) -> tuple | None:
-    """The last grade record and the fingerprint to give it, when the run would not change."""
-    _, run_print, full_print = fingerprints(course, assignment, student, secret)
-    folder = course.path("autograded", assignment, student).parent
-    old = read_record(folder / RECORD)
-    fresh = old.get("fingerprint") == full_print
-    if fresh or not old.get("run_fingerprint") or old["run_fingerprint"] != run_print:
-        return None
-    if "outcomes" not in old or not (folder / f"{assignment}.ipynb").exists():
-        return None
-    return old, full_print
+def _rejudgeable(course: Course, submitted: Submitted) -> bool:
+    """Whether the last grade record can give the grade: only the judges changed since."""
+    old = submitted.record
+    if submitted.graded or not old.get("run_fingerprint"):
+        return False
+    if old["run_fingerprint"] != submitted.run_print or "outcomes" not in old:
+        return False
+    return course.path("autograded", submitted.assignment, submitted.student).exists()
 
 
 def rejudge_submission(
-    course: Course, config, assignment: str, student: str, secret, recorders: list
+    course: Course, config, submitted: Submitted, secret, recorders: list
 ) -> bool:
     """Judge a submission again from its grade record when its run would not change.
 
-    Returns whether it was done; when it was not, the submission goes the usual way (it is
-    still graded, or must run). Cells whose cases changed are named on stderr.
+    Returns whether it was done; when it was not, the submission goes the usual way (it
+    must run). Cells whose cases changed are named on stderr.
     """
-    found = _rejudgeable(course, assignment, student, secret)
-    if found is None:
+    if not _rejudgeable(course, submitted):
         return False
-    old, full_print = found
+    assignment, student, old = submitted.assignment, submitted.student, submitted.record
     autograded = course.path("autograded", assignment, student)
     notebook = nbformat.read(autograded, as_version=4)
     calls = hidden_calls(course.path("solutions", assignment))
@@ -105,10 +99,10 @@ def rejudge_submission(
         return False
     reasons = _judge_again(hidden, notebook, old)
     resources = resources_for(course, config, assignment, student)
-    job = Job(student, assignment, notebook, resources, full_print, hidden)
+    job = Job(student, assignment, notebook, resources, submitted.full_print, hidden)
     notebook, unscorable = save_scores(course, config, job, notebook, recorders)
     write_autograded(course, job, notebook)
-    entry = old | {"fingerprint": full_print, "reasons": reasons, "rejudged": True}
+    entry = old | {"fingerprint": submitted.full_print, "reasons": reasons, "rejudged": True}
     if unscorable:
         entry |= {"reasons": unscorable[0], "limits": unscorable[1], "outcomes": {}}
     write_record(autograded.parent, entry)

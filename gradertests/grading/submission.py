@@ -27,8 +27,9 @@ from gradertests.grading.results import writable
 
 __all__ = [
     "Job",
-    "fingerprints",
+    "Submitted",
     "prepare",
+    "read",
     "read_submission",
     "regular_file",
     "resources_for",
@@ -143,48 +144,59 @@ def _sanitized(raw: bytes | None, resources: dict, sanitizers) -> nbformat.Noteb
     return notebook
 
 
-def fingerprints(
-    course: Course, assignment: str, student: str, secret: bytes | None
-) -> tuple[bytes | None, str, str]:
-    """The submission's bytes (None: not a regular file), and what its grade depends on.
+@dataclass(frozen=True)
+class Submitted:
+    """A submission as a run sees it, read once: its bytes, fingerprints, last grade record.
 
-    The first fingerprint covers what a run depends on (the submission, the source notebook,
-    the sandbox and the harness, the secret); the second adds the checks and the grader,
+    ``run_print`` covers what a run depends on (the submission, the source notebook, the
+    sandbox and the harness, the secret); ``full_print`` adds the checks and the grader,
     so a grade record that matches it is still the grade.
     """
+
+    assignment: str
+    student: str
+    raw: bytes | None  # None: a link, or not a regular file
+    run_print: str
+    full_print: str
+    record: dict  # the last grade record; {} when there is none
+
+    @property
+    def graded(self) -> bool:
+        """Whether the last grade record is still the grade."""
+        return self.record.get("fingerprint") == self.full_print
+
+
+def read(course: Course, assignment: str, student: str, secret: bytes | None) -> Submitted:
+    """Read a submission and its last grade record once, for every step that needs them."""
     raw = read_submission(course, assignment, student)
     solution = course.path("solutions", assignment)
     submitted = raw or b"not a regular file"
     run_print = fingerprint(submitted, _run_inputs(solution), secret or b"")
-    return raw, run_print, fingerprint(run_print.encode(), _judging_inputs())
+    full_print = fingerprint(run_print.encode(), _judging_inputs())
+    record = read_record(course.path("autograded", assignment, student).parent / RECORD)
+    return Submitted(assignment, student, raw, run_print, full_print, record)
 
 
 def prepare(
-    course: Course, config, assignment: str, student: str, sanitizers, secret: bytes | None = None
+    course: Course, config, submitted: Submitted, sanitizers, secret: bytes | None = None
 ) -> Job | dict:
-    """A job for the sandbox; or, for a submission that cannot run, its grade record.
-
-    The record is ``{"skipped": True}`` when the last grade record still matches.
-    """
-    raw, run_print, full_print = fingerprints(course, assignment, student, secret)
-    record = read_record(course.path("autograded", assignment, student).parent / RECORD)
-    if record.get("fingerprint") == full_print:
-        return {"skipped": True}
+    """A job for the sandbox; or, for a submission that cannot run, its grade record."""
+    assignment, student = submitted.assignment, submitted.student
     resources = resources_for(course, config, assignment, student)
     try:
         gradebook.register(course, config, assignment, student)
-        notebook = _sanitized(raw, resources, sanitizers)
+        notebook = _sanitized(submitted.raw, resources, sanitizers)
     except Exception as exc:  # a broken submission, not a broken grader
         reason = f"the submission is not a notebook nbgrader can read ({type(exc).__name__})"
         gradebook.register(course, config, assignment, student, timestamp=False)
         gradebook.zero_grades(course, config, assignment, student)
         return {
-            "fingerprint": full_print,
+            "fingerprint": submitted.full_print,
             "reasons": {"notebook": reason},
             "limits": {"notebook": "unreadable"},
         }
     calls = hidden_calls(course.path("solutions", assignment))
     hidden = hidden_cells(notebook, calls, assignment, student, secret)
-    job = Job(student, assignment, notebook, resources, full_print, hidden)
-    job.run_fingerprint = run_print
+    job = Job(student, assignment, notebook, resources, submitted.full_print, hidden)
+    job.run_fingerprint = submitted.run_print
     return job
