@@ -34,10 +34,11 @@ help:
 	@echo "make bench    benchmarks: class grading against plain nbgrader, rejudging, notebook and import times"
 	@echo "make lock     refresh constraints.txt: the newest versions that install together"
 
-$(STAMP): pyproject.toml $(LOCK)
+$(STAMP): pyproject.toml $(LOCK) unneeded.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet --constraint $(LOCK) -e '.[dev]'
+	$(PY) -m pip uninstall --quiet --yes -r unneeded.txt
 	touch $@
 
 venv: $(STAMP)

@@ -39,7 +39,7 @@ from pathlib import Path
 import nbformat
 
 from gradertests.course.layout import REPO_ROOT, Course, present_assignments
-from gradertests.course.submissions import Submission, build_submission, graded_test_cells
+from gradertests.course.submissions import Submission, graded_test_cells, submit_class
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT as HOSTILE_ASSIGNMENT
 from gradertests.fixtures.hostile import HOSTILE
@@ -82,10 +82,7 @@ def class_arguments(description: str) -> argparse.ArgumentParser:
 def populate(course: Course, classes: dict[str, dict[str, Submission]]) -> None:
     """Release each assignment in ``course`` and submit its synthetic class."""
     for assignment, submissions in classes.items():
-        release = nbformat.read(course.generate_release(assignment), 4)
-        solution = nbformat.read(course.path("solutions", assignment), 4)
-        for student, submission in submissions.items():
-            course.submit(student, assignment, build_submission(release, solution, submission))
+        submit_class(course, assignment, submissions)
 
 
 def _timed(command: list[str], course: Course) -> tuple[float, float, int]:

@@ -15,7 +15,7 @@ from pathlib import Path
 import nbformat
 
 from gradertests.course.layout import REPO_ROOT, CellScore, Course, present_assignments
-from gradertests.course.submissions import build_submission, graded_test_cells
+from gradertests.course.submissions import graded_test_cells, submit_class
 from gradertests.fixtures import sample_class
 
 __all__ = ["grade_class", "score_table", "main"]
@@ -23,12 +23,7 @@ __all__ = ["grade_class", "score_table", "main"]
 
 def grade_class(course: Course, assignment: str, submissions) -> dict[str, dict[str, CellScore]]:
     """Release, submit, autograde and give feedback on one assignment; return the scores."""
-    release = nbformat.read(course.generate_release(assignment), as_version=4)
-    solution = nbformat.read(course.path("solutions", assignment), as_version=4)
-    for submission in submissions:
-        course.submit(
-            submission.student, assignment, build_submission(release, solution, submission)
-        )
+    submit_class(course, assignment, {s.student: s for s in submissions})
     course.autograde(assignment)
     course.generate_feedback(assignment)
     return course.scores(assignment)

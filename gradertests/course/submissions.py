@@ -16,6 +16,7 @@ from pathlib import Path
 
 import nbformat
 
+from gradertests.course.layout import Course
 from gradertests.course.markers import grade_id, is_answer_cell, markers, strip_rubric
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "solution_answers",
     "build_submission",
     "answer_namespace",
+    "submit_class",
 ]
 
 
@@ -129,3 +131,16 @@ def answer_namespace(solution_path: Path, answers: Mapping[str, str] | None = No
         elif is_answer_cell(cell):
             exec(compile(sources[grade_id(cell)], f"<{grade_id(cell)}>", "exec"), namespace)
     return namespace
+
+
+def submit_class(course: Course, assignment: str, submissions: Mapping[str, Submission]) -> None:
+    """Release ``assignment`` in ``course`` and hand in each student's submission.
+
+    ``submissions`` maps each student id to the :class:`Submission` they hand in
+    (several students may hand in the same one). The release is made with
+    ``nbgrader generate_assignment`` and every submission built from it.
+    """
+    release = nbformat.read(course.generate_release(assignment), 4)
+    solution = nbformat.read(course.path("solutions", assignment), 4)
+    for student, submission in submissions.items():
+        course.submit(student, assignment, build_submission(release, solution, submission))

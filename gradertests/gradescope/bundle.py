@@ -12,7 +12,7 @@ At the root of the archive:
   variables ``AUTOGRADER_ROOT``, default ``/autograder``, and ``PYTHON``, default the
   venv's Python, else ``python3``, let a test run it anywhere);
 - :data:`MANIFEST`, the assignments this archive grades;
-- what grading needs: ``pyproject.toml``, ``constraints.txt``, ``README.md``,
+- what grading needs: ``pyproject.toml``, ``constraints.txt``, ``unneeded.txt``, ``README.md``,
   ``nbgrader_config.py``, ``lib/graspkit/``, ``gradertests/`` without what
   :data:`LEFT_OUT` names, and the instructor notebooks ``solutions/<id>/`` (nbgrader
   takes the test cells from them; student code never sees them).
@@ -50,7 +50,7 @@ TEMPLATES = Path(__file__).parent / "templates"
 #: The scripts at the root of the archive, rendered from ``templates/``.
 SCRIPTS = ("setup.sh", "run_autograder")
 #: The files always shipped, besides the trees of :data:`TREES` and the solutions.
-FILES = ("pyproject.toml", "constraints.txt", "README.md", "nbgrader_config.py")
+FILES = ("pyproject.toml", "constraints.txt", "unneeded.txt", "README.md", "nbgrader_config.py")
 TREES = ("lib/graspkit", "gradertests")
 #: Parts of ``gradertests/`` that grading never loads (no process of a graded
 #: ``run_autograder`` imports them): the tests, benchmarks and fixtures, and the course

@@ -247,10 +247,16 @@ class FeedbackExporter(HTMLExporter):
 
     @pass_context
     def markdown2html(self, context, source):
-        """The ``markdown2html`` of nbconvert, made once per source and notebook folder."""
+        """The ``markdown2html`` of nbconvert, made once per source.
+
+        The notebook's folder is part of the result only where nbconvert embeds the
+        images it links to (``embed_images``), and only then part of the key, so a
+        class's pages share the rendering of the assignment's text.
+        """
         if context.get("cell", {}).get("attachments"):  # rare, and part of the result
             return super().markdown2html(context, source)
-        key = (source, context.get("resources", {}).get("metadata", {}).get("path", ""))
+        folder = context.get("resources", {}).get("metadata", {}).get("path", "")
+        key = (source, folder if self.embed_images else "")
         if key not in self._markdown_memo:
             if len(self._markdown_memo) >= MEMO_SIZE:
                 self._markdown_memo.clear()

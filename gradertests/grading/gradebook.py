@@ -22,8 +22,14 @@ def _gradebook(course: Course, config):
 
 
 def ensure_assignment(course: Course, config, assignment: str) -> None:
-    """Make sure the gradebook knows ``assignment`` (``nbgrader generate_assignment`` adds it)."""
+    """Make sure the gradebook knows ``assignment``, as ``nbgrader generate_assignment`` does.
+
+    When it does not, nbgrader's ``GenerateAssignment`` converter runs here, in the
+    grading process (nbgrader's own command would start a new Python for it).
+    """
     from nbgrader.api import MissingEntry
+    from nbgrader.converters import GenerateAssignment
+    from nbgrader.coursedir import CourseDirectory
 
     with _gradebook(course, config) as gradebook:
         try:
@@ -31,7 +37,11 @@ def ensure_assignment(course: Course, config, assignment: str) -> None:
             return
         except MissingEntry:
             pass
-    course.nbgrader("generate_assignment", assignment, "--force")
+    coursedir = CourseDirectory(config=config, root=str(course.root))
+    coursedir.assignment_id = assignment
+    converter = GenerateAssignment(coursedir=coursedir, config=config)
+    converter.force = converter.create_assignment = True
+    converter.start()
 
 
 def register(course: Course, config, assignment: str, student: str, timestamp: bool = True) -> None:

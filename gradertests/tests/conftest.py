@@ -1,8 +1,11 @@
 """Shared fixtures: one graded course per assignment, built once per test worker.
 
 Grading an assignment means the real commands on real notebooks: ``nbgrader
-generate_assignment`` for the release, every fixture submission built from it,
-then one ``nbgrader autograde`` and one ``nbgrader generate_feedback`` for the class.
+generate_assignment`` for the release, every fixture submission built from it, then
+``make grade``'s engine (:func:`gradertests.grading.grade`, nbgrader's preprocessors,
+gradebook and feedback converter) for the whole class. That plain ``nbgrader autograde``
+gives the same scores is checked in ``test_class_grading.py`` on a sample that makes
+every hidden check both pass and fail.
 """
 
 from __future__ import annotations
@@ -14,22 +17,23 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from gradertests.course.demo import grade_class
 from gradertests.course.layout import REPO_ROOT, CellScore, Course, present_assignments
-from gradertests.course.submissions import Submission, graded_test_cells
+from gradertests.course.submissions import Submission, graded_test_cells, submit_class
 from gradertests.fixtures import class_of
+from gradertests.grading import grade
 
 ASSIGNMENTS = present_assignments()
 
 
 @dataclass
 class GradedClass:
-    """An assignment graded for its whole fixture class."""
+    """An assignment graded by ``make grade`` for its whole fixture class."""
 
     assignment: str
     course: Course
     submissions: dict[str, Submission]
     scores: dict[str, dict[str, CellScore]]
+    records: dict[str, dict]
     test_cells: frozenset[str]
 
 
@@ -43,9 +47,10 @@ def _graded(assignment: str, root: Path) -> GradedClass:
     course = Course.create(root / assignment)
     solution = nbformat.read(REPO_ROOT / "solutions" / assignment / f"{assignment}.ipynb", 4)
     cells = graded_test_cells(solution)
-    submissions = class_of(assignment, cells)
-    scores = grade_class(course, assignment, submissions)
-    return GradedClass(assignment, course, {s.student: s for s in submissions}, scores, cells)
+    submissions = {s.student: s for s in class_of(assignment, cells)}
+    submit_class(course, assignment, submissions)
+    records = grade(course.root, [assignment], jobs=2)[assignment]
+    return GradedClass(assignment, course, submissions, course.scores(assignment), records, cells)
 
 
 @pytest.fixture(scope="session")

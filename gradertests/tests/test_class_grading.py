@@ -15,9 +15,10 @@ import time
 import nbformat
 import pytest
 
+from gradertests.course.demo import grade_class
 from gradertests.course.layout import REPO_ROOT, Course
-from gradertests.course.submissions import build_submission, graded_test_cells
-from gradertests.fixtures import class_of
+from gradertests.course.submissions import graded_test_cells, submit_class
+from gradertests.fixtures import SAMPLE_STUDENTS, class_of
 from gradertests.fixtures.hostile import ALL_TESTS, ASSIGNMENT, BLOCKS_THE_ALARM, HOSTILE
 from gradertests.grading import RECORD, Limits, Progress, grade
 from gradertests.tests.conftest import assignment_params
@@ -27,12 +28,7 @@ LIMITS = Limits(cell_seconds=5, notebook_seconds=120, memory_mb=1024)
 
 def _course_with(root, assignment, submissions) -> Course:
     course = Course.create(root)
-    release = nbformat.read(course.generate_release(assignment), 4)
-    solution = nbformat.read(course.path("solutions", assignment), 4)
-    for submission in submissions:
-        course.submit(
-            submission.student, assignment, build_submission(release, solution, submission)
-        )
+    submit_class(course, assignment, {s.student: s for s in submissions})
     return course
 
 
@@ -48,18 +44,53 @@ def _tree_digest(folder) -> str:
     return digest.hexdigest()
 
 
+def covering_sample(submissions: dict, test_cells: frozenset[str]) -> list:
+    """The demo's class, the correct answer that prints, and a wrong answer for each cell.
+
+    On this sample every hidden check passes (the solution) and fails (the blank
+    release, and a wrong answer of its own for each cell); the answer that prints
+    while it is tested tries nbgrader's rule that a cell writing to stderr scores 0.
+    """
+    wanted = (*SAMPLE_STUDENTS, "chatty_correct")
+    chosen = [s for s in submissions.values() if s.student in wanted]
+    for cell in sorted(test_cells):
+        if not any(cell in s.loses and s.base == "solution" for s in chosen):
+            wrong = (s for s in submissions.values() if cell in s.loses and s.base == "solution")
+            chosen.append(next(wrong))
+    return chosen
+
+
+def _errors_and_stderr(notebook) -> tuple[list, list]:
+    """The errors a notebook raised and the graded cells that wrote to stderr."""
+    errors, stderr = [], []
+    for cell in notebook.cells:
+        for output in cell.get("outputs", []):
+            if output.output_type == "error":
+                errors.append(output.ename)
+            graded = cell.metadata.get("nbgrader", {}).get("grade")
+            if graded and output.output_type == "stream" and output.name == "stderr":
+                stderr.append(cell.metadata["nbgrader"]["grade_id"])
+    return errors, stderr
+
+
 @pytest.mark.parametrize("assignment", assignment_params())
-def test_make_grade_gives_nbgrader_scores_on_every_fixture(assignment, graded, tmp_path):
-    course = _course_with(tmp_path / "fast", assignment, graded.submissions.values())
-    grade(course.root, [assignment], jobs=2, limits=LIMITS)
-    fast = course.scores(assignment)
-    for student in graded.submissions:
-        plain = {
+def test_nbgrader_autograde_gives_the_scores_of_make_grade(assignment, graded, tmp_path):
+    sample = covering_sample(graded.submissions, graded.test_cells)
+    course = Course.create(tmp_path / "plain")
+    plain = grade_class(course, assignment, sample)
+    for submission in sample:
+        student = submission.student
+        theirs = {
+            k: (v.score, v.max_score, v.needs_manual_grade) for k, v in plain[student].items()
+        }
+        mine = {
             k: (v.score, v.max_score, v.needs_manual_grade)
             for k, v in graded.scores[student].items()
         }
-        mine = {k: (v.score, v.max_score, v.needs_manual_grade) for k, v in fast[student].items()}
-        assert mine == plain, f"{student}: make grade {mine} but nbgrader autograde {plain}"
+        assert mine == theirs, f"{student}: make grade {mine} but nbgrader autograde {theirs}"
+    solution = nbformat.read(course.path("autograded", assignment, "alex_full"), 4)
+    assert _errors_and_stderr(solution) == ([], []), "under nbgrader autograde"
+    assert course.path("feedback", assignment, "casey_partial").exists()
 
 
 @pytest.fixture(scope="module")

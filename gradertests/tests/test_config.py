@@ -185,3 +185,26 @@ def test_the_repository_config_dates_every_assignment_and_gives_away_only_earlie
     order = {assignment: index for index, assignment in enumerate(settings.assignments)}
     for assignment, given in settings.gives_away.items():
         assert all(order[other] < order[assignment] for other in given), assignment
+
+
+def test_the_venv_holds_nothing_unneeded_txt_removes():
+    import importlib.metadata
+    import subprocess
+    import sys
+
+    names = [
+        line.strip()
+        for line in (REPO_ROOT / "unneeded.txt").read_text().splitlines()
+        if line.strip() and not line.startswith("#")
+    ]
+    assert names
+    for name in names:
+        with pytest.raises(importlib.metadata.PackageNotFoundError):
+            importlib.metadata.distribution(name)
+    done = subprocess.run(
+        [sys.executable, "-c", "import sys, nbformat; print(sorted(sys.modules))"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "rfc3987_syntax" not in done.stdout

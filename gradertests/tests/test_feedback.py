@@ -247,3 +247,21 @@ def test_math_is_typeset_with_the_network_off(routes):
             browser.close()
     assert blocked == []
     assert count > 10 and errors == 0
+
+
+@pytest.mark.parametrize("embed_images", [False, True])
+def test_pages_share_rendered_text_but_each_embeds_its_own_images(embed_images, tmp_path):
+    import base64
+
+    from gradertests.grading.feedback import FeedbackExporter
+
+    exporter = FeedbackExporter(embed_images=embed_images)
+    notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("![plot](fig.png)")])
+    for student, image in (("ana", b"ana's figure"), ("ben", b"ben's figure")):
+        folder = tmp_path / student
+        folder.mkdir()
+        (folder / "fig.png").write_bytes(image)
+        page, _ = exporter.from_notebook_node(notebook, {"metadata": {"path": str(folder)}})
+        embedded = base64.b64encode(image).decode()
+        assert (embedded in page) == embed_images, student
+        assert ('src="fig.png"' in page) != embed_images, student

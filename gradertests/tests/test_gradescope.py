@@ -231,7 +231,8 @@ def test_the_archive_holds_the_kit_and_no_tests(archive):
         manifest = json.loads(zipped.read("gradescope.json"))
     for name in ("setup.sh", "run_autograder"):
         assert modes[name] & 0o111 == 0o111, f"{name} is not executable"
-    for name in ("pyproject.toml", "README.md", "nbgrader_config.py", "lib/graspkit/__init__.py"):
+    kit = ("pyproject.toml", "README.md", "unneeded.txt", "nbgrader_config.py")
+    for name in (*kit, "lib/graspkit/__init__.py"):
         assert name in names
     assert "gradertests/grading/grader.py" in names and "gradertests/grading/sandbox.py" in names
     assert manifest["assignments"] == present_assignments()
@@ -240,6 +241,7 @@ def test_the_archive_holds_the_kit_and_no_tests(archive):
     assert not [n for n in names if n.startswith("gradertests/tests/") or "__pycache__" in n]
     assert not [n for n in names if n.startswith(("notebooks/", "dist/", "build/"))]
     assert "pip install /autograder/source" in setup
+    assert "pip uninstall --yes -r /autograder/source/unneeded.txt" in setup
     assert "AUTOGRADER_ROOT" in runner and "gradertests.gradescope run" in runner
     for script in (setup, runner):
         subprocess.run(["bash", "-n"], input=script, text=True, check=True)

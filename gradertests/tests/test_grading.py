@@ -1,5 +1,6 @@
-"""The grading works: real nbgrader autograde on the solution, the blank release and every
-wrong-answer fixture of every assignment."""
+"""The grading works: ``make grade`` on the solution, the blank release and every
+wrong-answer fixture of every assignment (plain ``nbgrader autograde`` gives the same
+scores: ``test_class_grading.py``)."""
 
 from __future__ import annotations
 
@@ -41,6 +42,7 @@ def test_solution_runs_without_any_error(assignment, graded):
         and cell.metadata.get("nbgrader", {}).get("grade")
     ]
     assert not stderr, f"graded cells of the solution write to stderr: {stderr}"
+    assert not graded.records["alex_full"].get("limits"), "the solution hit a limit"
 
 
 @pytest.mark.parametrize("assignment", assignment_params())
@@ -52,6 +54,7 @@ def test_blank_release_scores_zero_without_timeouts(assignment, graded):
     notebook = nbformat.read(graded.course.path("autograded", assignment, "blair_blank"), 4)
     names = {o.get("ename") for _, o in _outputs(notebook) if o.output_type == "error"}
     assert "CellTimeoutError" not in names
+    assert not graded.records["blair_blank"].get("limits"), "the blank release hit a limit"
     assert names <= {"NotImplementedError"}, (
         f"the release raises more than NotImplementedError: {names}"
     )

@@ -28,6 +28,7 @@ def regenerated(tmp_path_factory):
     return target
 
 
+@pytest.mark.xdist_group("release")  # one regeneration of every release, on one worker
 @pytest.mark.parametrize("assignment", present_assignments())
 def test_committed_release_is_what_nbgrader_makes_now(assignment, regenerated):
     fresh = json.loads((regenerated / assignment / f"{assignment}.ipynb").read_text())

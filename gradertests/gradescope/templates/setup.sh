@@ -27,4 +27,6 @@ fi
 "$VENV/bin/python" -m pip install --upgrade pip
 # The same pinned versions as every other install of the kit (make, CI): constraints.txt.
 "$VENV/bin/python" -m pip install /autograder/source --constraint /autograder/source/constraints.txt
+# What pip installs and the kit never uses (it slows every start of nbgrader): unneeded.txt.
+"$VENV/bin/python" -m pip uninstall --yes -r /autograder/source/unneeded.txt
 "$VENV/bin/python" -c 'import graspkit, nbgrader, cvxpy'
