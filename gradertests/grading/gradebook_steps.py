@@ -33,6 +33,7 @@ __all__ = [
     "SaveAutoGrades",
     "ids_of",
     "notebook_session",
+    "one_transaction",
     "shared_gradebook",
 ]
 
@@ -112,13 +113,36 @@ class OverwriteKernelspec(nbgrader_steps.OverwriteKernelspec):
         return nb, resources
 
 
+@contextlib.contextmanager
+def one_transaction(gradebook: Gradebook) -> Iterator[None]:
+    """The block's writes committed together at its end, though nbgrader commits each one.
+
+    Inside the block a commit of ``gradebook.db`` only flushes (the queries that follow
+    see the writes); the block commits once when it ends without an error. When it
+    fails, nothing of it is committed.
+    """
+    session = gradebook.db
+    session.commit = session.flush  # an attribute of this session, over the class's method
+    try:
+        yield
+    finally:
+        del session.commit
+    session.commit()
+
+
 class SaveAutoGrades(nbgrader_steps.SaveAutoGrades):
-    """nbgrader's ``SaveAutoGrades`` (its cell by cell scores and comments), shared gradebook."""
+    """nbgrader's ``SaveAutoGrades`` (its cell by cell scores and comments), shared gradebook.
+
+    nbgrader commits after every cell; here a notebook's scores and comments are one
+    transaction (:func:`one_transaction`), so a run stopped half way through a notebook
+    leaves none of its scores.
+    """
 
     def preprocess(self, nb, resources):
         """Save each graded cell's automatic score and each answer's automatic comment."""
         with notebook_session(ids_of(self, resources)) as self.gradebook:
-            return NbGraderPreprocessor.preprocess(self, nb, resources)
+            with one_transaction(self.gradebook):
+                return NbGraderPreprocessor.preprocess(self, nb, resources)
 
 
 class AssignLatePenalties(nbgrader_steps.AssignLatePenalties):

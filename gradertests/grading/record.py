@@ -20,7 +20,7 @@ import nbformat
 from gradertests.course.layout import Course
 from gradertests.grading import gradebook
 from gradertests.grading.hidden import HiddenCell, cases_digest
-from gradertests.grading.results import JUDGE_SECONDS, LIMIT_REASONS, judge_all, output_from_child
+from gradertests.grading.results import JUDGE_SECONDS, LIMIT_REASONS, judge_all, outputs_from_child
 from gradertests.harness import Verdict
 
 __all__ = ["RECORD", "MAX_OUTCOMES_BYTES", "hidden_output", "read_record", "record", "verdicts"]
@@ -116,7 +116,7 @@ def _fill_outputs(job) -> tuple[dict[str, str], dict[str, str]]:
         if index in job.hidden:
             tested.append((index, grade_id, result))
         else:
-            cell.outputs = [output_from_child(o) for o in result["outputs"]]
+            cell.outputs = outputs_from_child(result["outputs"])
     cells = [(job.hidden[i], r.get("hidden"), r.get("limit")) for i, _, r in tested]
     for (index, grade_id, _), verdict in zip(tested, verdicts(cells), strict=True):
         job.notebook.cells[index].outputs = hidden_output(verdict)

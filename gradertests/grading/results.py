@@ -32,6 +32,7 @@ __all__ = [
     "writable",
     "event_from_line",
     "output_from_child",
+    "outputs_from_child",
     "verdict_of_result",
     "bounded",
     "bounded_data",
@@ -188,3 +189,35 @@ def output_from_child(data: object) -> nbformat.NotebookNode:
     except Exception:
         note = "[an output that is not valid in a notebook was left out]\n"
         return nbformat.v4.new_output("stream", name="stderr", text=note)
+
+
+def outputs_from_child(data: list) -> list[nbformat.NotebookNode]:
+    """The outputs the child reported for one cell: each a valid nbformat output, or a note.
+
+    All of them are checked at once, as the outputs of a one-cell notebook, with nbformat's
+    fast validator; only when that fails is each checked alone (:func:`output_from_child`),
+    so the valid ones are kept.
+
+    Examples
+    --------
+    >>> good = {"output_type": "stream", "name": "stdout", "text": "hi"}
+    >>> [o.name for o in outputs_from_child([good, good])]
+    ['stdout', 'stdout']
+    >>> [o.name for o in outputs_from_child([good, {"output_type": "nonsense"}])]
+    ['stdout', 'stderr']
+    """
+    if not data:
+        return []
+    cell = {"id": "x", "cell_type": "code", "metadata": {}, "execution_count": None, "source": ""}
+    notebook = {
+        "nbformat": 4,
+        "nbformat_minor": 5,
+        "metadata": {},
+        "cells": [cell | {"outputs": data}],
+    }
+    try:
+        if nbformat.validator.isvalid(notebook):
+            return [nbformat.from_dict(output) for output in data]
+    except Exception:  # whatever it is, each output is checked alone
+        pass
+    return [output_from_child(output) for output in data]

@@ -15,7 +15,6 @@ import time
 import nbformat
 import pytest
 
-from gradertests.course.demo import grade_class
 from gradertests.course.layout import REPO_ROOT, Course
 from gradertests.course.submissions import graded_test_cells, submit_class
 from gradertests.fixtures import SAMPLE_STUDENTS, class_of
@@ -76,8 +75,9 @@ def _errors_and_stderr(notebook) -> tuple[list, list]:
 @pytest.mark.parametrize("assignment", assignment_params())
 def test_nbgrader_autograde_gives_the_scores_of_make_grade(assignment, graded, tmp_path):
     sample = covering_sample(graded.submissions, graded.test_cells)
-    course = Course.create(tmp_path / "plain")
-    plain = grade_class(course, assignment, sample)
+    course = _course_with(tmp_path / "plain", assignment, sample)
+    course.autograde(assignment)  # nbgrader's feedback pages: test_feedback.py
+    plain = course.scores(assignment)
     for submission in sample:
         student = submission.student
         theirs = {
@@ -90,7 +90,6 @@ def test_nbgrader_autograde_gives_the_scores_of_make_grade(assignment, graded, t
         assert mine == theirs, f"{student}: make grade {mine} but nbgrader autograde {theirs}"
     solution = nbformat.read(course.path("autograded", assignment, "alex_full"), 4)
     assert _errors_and_stderr(solution) == ([], []), "under nbgrader autograde"
-    assert course.path("feedback", assignment, "casey_partial").exists()
 
 
 @pytest.fixture(scope="module")

@@ -118,3 +118,60 @@ def test_late_penalties_as_nbgrader_assigns_them(tmp_path, monkeypatch, method):
                 gradebook.find_submission_notebook("a", "a", "s").late_submission_penalty
             )
     assert penalties[0] == penalties[1] == {"none": None, "zero": 2.0}[method]
+
+
+def _graded_notebook(score: float) -> nbformat.NotebookNode:
+    """A notebook whose one graded cell ``q`` (3 points) scored ``score``."""
+    cell = nbformat.v4.new_code_cell("check()")
+    cell.metadata["nbgrader"] = {
+        "grade": True,
+        "solution": False,
+        "locked": True,
+        "grade_id": "q",
+        "points": 3,
+        "schema_version": 3,
+    }
+    if score < 3:
+        cell.outputs = [nbformat.v4.new_output("error", ename="E", evalue="", traceback=[])]
+    return nbformat.v4.new_notebook(cells=[cell])
+
+
+def _fails_after_saving(step):
+    """``step``'s cell by cell work, failing once the cell's score is saved."""
+    save = step.preprocess_cell
+
+    def cell_then_fail(cell, resources, index):
+        save(cell, resources, index)
+        raise ZeroDivisionError
+
+    return cell_then_fail
+
+
+@pytest.mark.parametrize("fails", [False, True])
+def test_a_notebooks_scores_are_saved_as_nbgrader_saves_them_or_not_at_all(
+    tmp_path, monkeypatch, fails
+):
+    from nbgrader.api import Gradebook
+    from nbgrader.preprocessors import SaveAutoGrades as Nbgrader
+
+    from gradertests.grading.gradebook_steps import SaveAutoGrades as Shared
+
+    saved = {}
+    for name, step in (("nbgrader", Nbgrader), ("shared", Shared)):
+        url = _late_course(tmp_path / f"{name}.db", monkeypatch)
+        resources = {"nbgrader": {"notebook": "a", "assignment": "a", "student": "s"}}
+        resources["nbgrader"]["db_url"] = url
+        saving = step()
+        if fails and name == "shared":  # the second step of the notebook fails
+            saving.preprocess_cell = _fails_after_saving(saving)
+        with shared_gradebook(url):
+            try:
+                saving(_graded_notebook(0), resources)
+            except ZeroDivisionError:
+                pass
+        with Gradebook(url) as gradebook:  # another connection: what was committed
+            grade = gradebook.find_grade("q", "a", "a", "s")
+            saved[name] = (grade.auto_score, grade.needs_manual_grade)
+    assert saved["nbgrader"] == (0, False)
+    untouched = (2, True)  # as _late_course left it: 2 points, not yet reviewed
+    assert saved["shared"] == (untouched if fails else saved["nbgrader"])
