@@ -134,8 +134,8 @@ class SaveAutoGrades(nbgrader_steps.SaveAutoGrades):
     """nbgrader's ``SaveAutoGrades`` (its cell by cell scores and comments), shared gradebook.
 
     nbgrader commits after every cell; here a notebook's scores and comments are one
-    transaction (:func:`one_transaction`), so a run stopped half way through a notebook
-    leaves none of its scores.
+    transaction (:func:`one_transaction`), so saving that fails half way through a
+    notebook leaves none of its scores in the gradebook.
     """
 
     def preprocess(self, nb, resources):

@@ -37,6 +37,19 @@ class GradedClass:
     test_cells: frozenset[str]
 
 
+def errors_and_stderr(notebook) -> tuple[list[str], list[str]]:
+    """The errors a graded notebook raised, and the graded cells that wrote to stderr."""
+    errors, stderr = [], []
+    for cell in notebook.cells:
+        graded = cell.metadata.get("nbgrader", {}).get("grade")
+        for output in cell.get("outputs", []):
+            if output.output_type == "error":
+                errors.append(output.get("ename"))
+            if graded and output.output_type == "stream" and output.name == "stderr":
+                stderr.append(cell.metadata["nbgrader"]["grade_id"])
+    return errors, stderr
+
+
 def assignment_params():
     """Parametrize over the present assignments, grouping each on one xdist worker."""
     return [pytest.param(a, marks=pytest.mark.xdist_group(a), id=a) for a in ASSIGNMENTS]

@@ -20,7 +20,7 @@ from gradertests.course.submissions import graded_test_cells, submit_class
 from gradertests.fixtures import SAMPLE_STUDENTS, class_of
 from gradertests.fixtures.hostile import ALL_TESTS, ASSIGNMENT, BLOCKS_THE_ALARM, HOSTILE
 from gradertests.grading import RECORD, Limits, Progress, grade
-from gradertests.tests.conftest import assignment_params
+from gradertests.tests.conftest import assignment_params, errors_and_stderr
 
 LIMITS = Limits(cell_seconds=5, notebook_seconds=120, memory_mb=1024)
 
@@ -59,19 +59,6 @@ def covering_sample(submissions: dict, test_cells: frozenset[str]) -> list:
     return chosen
 
 
-def _errors_and_stderr(notebook) -> tuple[list, list]:
-    """The errors a notebook raised and the graded cells that wrote to stderr."""
-    errors, stderr = [], []
-    for cell in notebook.cells:
-        for output in cell.get("outputs", []):
-            if output.output_type == "error":
-                errors.append(output.ename)
-            graded = cell.metadata.get("nbgrader", {}).get("grade")
-            if graded and output.output_type == "stream" and output.name == "stderr":
-                stderr.append(cell.metadata["nbgrader"]["grade_id"])
-    return errors, stderr
-
-
 @pytest.mark.parametrize("assignment", assignment_params())
 def test_nbgrader_autograde_gives_the_scores_of_make_grade(assignment, graded, tmp_path):
     sample = covering_sample(graded.submissions, graded.test_cells)
@@ -89,7 +76,7 @@ def test_nbgrader_autograde_gives_the_scores_of_make_grade(assignment, graded, t
         }
         assert mine == theirs, f"{student}: make grade {mine} but nbgrader autograde {theirs}"
     solution = nbformat.read(course.path("autograded", assignment, "alex_full"), 4)
-    assert _errors_and_stderr(solution) == ([], []), "under nbgrader autograde"
+    assert errors_and_stderr(solution) == ([], []), "under nbgrader autograde"
 
 
 @pytest.fixture(scope="module")

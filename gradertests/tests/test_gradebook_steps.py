@@ -120,8 +120,8 @@ def test_late_penalties_as_nbgrader_assigns_them(tmp_path, monkeypatch, method):
     assert penalties[0] == penalties[1] == {"none": None, "zero": 2.0}[method]
 
 
-def _graded_notebook(score: float) -> nbformat.NotebookNode:
-    """A notebook whose one graded cell ``q`` (3 points) scored ``score``."""
+def _failed_notebook() -> nbformat.NotebookNode:
+    """A notebook whose one graded cell ``q`` (3 points) raised an error: it scores 0."""
     cell = nbformat.v4.new_code_cell("check()")
     cell.metadata["nbgrader"] = {
         "grade": True,
@@ -131,8 +131,7 @@ def _graded_notebook(score: float) -> nbformat.NotebookNode:
         "points": 3,
         "schema_version": 3,
     }
-    if score < 3:
-        cell.outputs = [nbformat.v4.new_output("error", ename="E", evalue="", traceback=[])]
+    cell.outputs = [nbformat.v4.new_output("error", ename="E", evalue="", traceback=[])]
     return nbformat.v4.new_notebook(cells=[cell])
 
 
@@ -162,11 +161,11 @@ def test_a_notebooks_scores_are_saved_as_nbgrader_saves_them_or_not_at_all(
         resources = {"nbgrader": {"notebook": "a", "assignment": "a", "student": "s"}}
         resources["nbgrader"]["db_url"] = url
         saving = step()
-        if fails and name == "shared":  # the second step of the notebook fails
+        if fails and name == "shared":  # saving fails once the cell's score is written
             saving.preprocess_cell = _fails_after_saving(saving)
         with shared_gradebook(url):
             try:
-                saving(_graded_notebook(0), resources)
+                saving(_failed_notebook(), resources)
             except ZeroDivisionError:
                 pass
         with Gradebook(url) as gradebook:  # another connection: what was committed

@@ -9,7 +9,7 @@ import html
 import nbformat
 import pytest
 
-from gradertests.tests.conftest import assignment_params
+from gradertests.tests.conftest import assignment_params, errors_and_stderr
 
 
 def _outputs(notebook):
@@ -32,15 +32,8 @@ def test_solution_scores_full_marks(assignment, graded):
 @pytest.mark.parametrize("assignment", assignment_params())
 def test_solution_runs_without_any_error(assignment, graded):
     notebook = nbformat.read(graded.course.path("autograded", assignment, "alex_full"), 4)
-    errors = [o.get("ename") for _, o in _outputs(notebook) if o.output_type == "error"]
+    errors, stderr = errors_and_stderr(notebook)
     assert not errors, f"the solution notebook raised {errors}"
-    stderr = [
-        cell.metadata["nbgrader"]["grade_id"]
-        for cell, o in _outputs(notebook)
-        if o.output_type == "stream"
-        and o.name == "stderr"
-        and cell.metadata.get("nbgrader", {}).get("grade")
-    ]
     assert not stderr, f"graded cells of the solution write to stderr: {stderr}"
     assert not graded.records["alex_full"].get("limits"), "the solution hit a limit"
 
@@ -52,7 +45,7 @@ def test_blank_release_scores_zero_without_timeouts(assignment, graded):
     earned = {name: s.score for name, s in scores.items() if s.score != 0}
     assert not earned, f"the blank release earns points in {earned}"
     notebook = nbformat.read(graded.course.path("autograded", assignment, "blair_blank"), 4)
-    names = {o.get("ename") for _, o in _outputs(notebook) if o.output_type == "error"}
+    names = set(errors_and_stderr(notebook)[0])
     assert "CellTimeoutError" not in names
     assert not graded.records["blair_blank"].get("limits"), "the blank release hit a limit"
     assert names <= {"NotImplementedError"}, (
