@@ -10,6 +10,7 @@ where these checks are also importable, for the isolation rules).
 
 from __future__ import annotations
 
+import functools
 from fractions import Fraction
 
 import numpy as np
@@ -107,9 +108,17 @@ def _rotation_problem(R: object, normal: np.ndarray) -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=256)
+def _cube_frames(r: object) -> tuple:
+    """The reference frames of the cube of half side ``r``, as immutable matrices, kept."""
+    return tuple(
+        (sympy.ImmutableMatrix(R), sympy.ImmutableMatrix(p)) for R, p in cube_contact_frames(r)
+    )
+
+
 def _frame_problem(frame: object, i: int, r: object) -> str | None:
     """Why ``frame`` is not a valid contact frame ``(R, p)`` for contact ``i`` of the cube."""
-    R_ref, p_ref = cube_contact_frames(r)[i]
+    R_ref, p_ref = _cube_frames(r)[i]
     pair = _two(frame)
     if pair is None:
         return "is not a pair (R, p)"
@@ -173,19 +182,42 @@ def check_cube_contact_frames(cube_contact_frames, seed: int) -> None:
 # --- cube_grasp_map -----------------------------------------------------------------
 
 
-def _soft_cube_map(frames: list) -> sympy.Matrix | None:
-    """The reference soft-finger grasp map of two frames ``(R, p)``, or None if it fails."""
-    soft = contact_basis("soft")
+def _soft_cube_map(frames: list) -> sympy.Matrix | np.ndarray | None:
+    """The reference soft-finger grasp map of two frames ``(R, p)``, or None if it fails.
+
+    Frames of numbers give the map in floats (compared to :data:`RTOL` anyway), others an
+    exact sympy map: the exact route checks every rotation symbolically, which made the
+    numeric cases the slowest part of grading 03.
+    """
+    numbers = [(floats(R), floats(p)) for R, p in frames]
+    if all(R is not None and p is not None and p.size == 3 for R, p in numbers):
+        return _soft_map([(R, p.ravel()) for R, p in numbers])
+    exact = [(_sym(R), _as_column3(p)) for R, p in frames]
+    if any(R is None or p is None for R, p in exact):
+        return None
+    return _exact_soft_map(
+        tuple((sympy.ImmutableMatrix(R), sympy.ImmutableMatrix(p)) for R, p in exact)
+    )
+
+
+def _soft_map(frames: list) -> sympy.Matrix | np.ndarray | None:
+    """The reference soft-finger map of frames ``(R, p)`` as they are, or None if it fails."""
     try:
-        contacts = [(_sym(R), _as_column3(p), soft) for R, p in frames]
-        return grasp_map(contacts) if all(c[0] is not None for c in contacts) else None
+        return grasp_map([(R, p, contact_basis("soft")) for R, p in frames])
     except (TypeError, ValueError):
         return None
 
 
+@functools.lru_cache(maxsize=1024)
+def _exact_soft_map(frames: tuple) -> sympy.ImmutableMatrix | None:
+    """:func:`_soft_map` of exact frames, kept: a class's right answers share their frames."""
+    found = _soft_map(list(frames))
+    return None if found is None else sympy.ImmutableMatrix(found)
+
+
 def _read_off_frames(G: sympy.Matrix, r: object) -> list:
     """The frames G implies: each finger's force columns as R, at the cube's contact points."""
-    return [(G[:3, 4 * i : 4 * i + 3], cube_contact_frames(r)[i][1]) for i in range(2)]
+    return [(G[:3, 4 * i : 4 * i + 3], _cube_frames(r)[i][1]) for i in range(2)]
 
 
 def _is_cube_map(G: sympy.Matrix, r: object) -> bool:

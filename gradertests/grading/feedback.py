@@ -22,9 +22,9 @@ in ``nbgrader_config.py``): nbconvert's ``HTMLExporter`` without its final Beaut
 which re-parsed every page (MathJax included) to add an ``alt`` attribute the kit's template
 writes itself, and with the highlighted code and rendered markdown of a cell source made once
 per process (the locked and test cells are the same on every student's page).
-:class:`FeedbackConverter` is nbgrader's ``GenerateFeedback`` for a chosen list of students,
-so that ``make grade`` builds the exporter and compiles the template once per worker
-(:func:`generate_feedback`), not once per page.
+:class:`FeedbackConverter` is nbgrader's ``GenerateFeedback`` for a chosen list of
+submissions, so that ``make grade`` builds the exporter and compiles the template once per
+worker for the whole run (:func:`generate_feedback`), not once per page or per assignment.
 """
 
 from __future__ import annotations
@@ -41,10 +41,15 @@ from nbconvert.filters.highlight import Highlight2HTML
 from nbconvert.filters.widgetsdatatypefilter import WidgetsDataTypeFilter
 from nbgrader.converters import GenerateFeedback
 from nbgrader.preprocessors import GetGrades, NbGraderPreprocessor
-from traitlets import List, Unicode
+from traitlets import List, Tuple, Unicode, default
 
 from gradertests.course.offline_math import inline_mathjax
-from gradertests.grading.gradebook_steps import ids_of, notebook_session, shared_gradebook
+from gradertests.grading.gradebook_steps import (
+    CellLookups,
+    ids_of,
+    notebook_session,
+    shared_gradebook,
+)
 
 try:  # jinja2 >= 3
     from jinja2 import pass_context
@@ -75,16 +80,20 @@ class GetGradesForFeedback(GetGrades):
 
     Sets ``needs_manual_grade`` (nbgrader's flag: a written answer nobody graded yet) and
     ``graded_by_hand`` (a grader set its score) beside nbgrader's ``score`` and
-    ``points`` in the cell's ``nbgrader`` metadata.
+    ``points`` in the cell's ``nbgrader`` metadata. The notebook's grades and comments
+    are read up front (:class:`gradertests.grading.gradebook_steps.CellLookups`), not
+    with a query per cell.
     """
 
     def preprocess(self, nb, resources):
         """The steps of nbgrader's ``GetGrades``, on the shared gradebook (one per worker)."""
-        with notebook_session(ids_of(self, resources)) as self.gradebook:
-            nb, resources = NbGraderPreprocessor.preprocess(self, nb, resources)
-            notebook = self.gradebook.find_submission_notebook(
+        with notebook_session(ids_of(self, resources)) as gradebook:
+            notebook = gradebook.find_submission_notebook(
                 self.notebook_id, self.assignment_id, self.student_id
             )
+            ids = (self.notebook_id, self.assignment_id, self.student_id)
+            self.gradebook = CellLookups(gradebook, *ids).with_entries(notebook)
+            nb, resources = NbGraderPreprocessor.preprocess(self, nb, resources)
             late_penalty = notebook.late_submission_penalty or 0
             resources["nbgrader"]["score"] = notebook.score - late_penalty
             resources["nbgrader"]["max_score"] = notebook.max_score
@@ -220,6 +229,12 @@ class FeedbackExporter(HTMLExporter):
     for the life of the exporter.
     """
 
+    @default("optimistic_validation")
+    def _validate_once(self) -> bool:
+        # The notebook is checked against nbformat's schema once, after the last step,
+        # not after every step: the steps only add metadata and clear hidden tests.
+        return True
+
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self._highlighters: dict[str | None, object] = {}
@@ -299,30 +314,27 @@ def _memo_highlight(highlight):
 
 
 class FeedbackConverter(GenerateFeedback):
-    """nbgrader's ``GenerateFeedback``, for the students of :attr:`students` only.
+    """nbgrader's ``GenerateFeedback``, for the submissions of :attr:`submissions` only.
 
     ``BaseConverter.start`` builds the exporter (and so compiles the templates) each
-    time it runs; one ``start`` for a whole list of students builds it once. Everything
-    else (which notebooks, the destination, permissions, hooks, one failed page not
-    costing the others theirs) is nbgrader's own.
+    time it runs; one ``start`` for a whole list of submissions, of any assignments,
+    builds it once. Everything else (which notebooks, the destination, permissions,
+    hooks, one failed page not costing the others theirs) is nbgrader's own.
     """
 
-    students = List(
-        Unicode(),
+    submissions = List(
+        Tuple(Unicode(), Unicode()),
         default_value=None,
         allow_none=True,
-        help="The students whose pages are made (None: every student nbgrader finds).",
+        help="The (assignment, student) pages to make (None: every one nbgrader finds).",
     )
 
     def init_notebooks(self) -> None:
-        """The notebooks nbgrader finds for the assignment, kept for :attr:`students` only."""
+        """The notebooks nbgrader finds, kept for :attr:`submissions` only."""
         super().init_notebooks()
-        if self.students is None:
+        if self.submissions is None:
             return
-        wanted = {
-            os.path.normpath(self._format_source(self.coursedir.assignment_id, student))
-            for student in self.students
-        }
+        wanted = {os.path.normpath(self._format_source(a, s)) for a, s in self.submissions}
         self.assignments = {
             folder: notebooks
             for folder, notebooks in self.assignments.items()
@@ -331,33 +343,41 @@ class FeedbackConverter(GenerateFeedback):
 
 
 def _feedback_for(args: tuple) -> None:
-    """One converter, one exporter and one compiled template for a chunk of students."""
+    """One converter, one exporter and one compiled template for a chunk of submissions."""
     from nbgrader.converters.base import NbGraderException
     from nbgrader.coursedir import CourseDirectory
 
-    root, config, assignment, students = args
+    root, config, submissions = args
     coursedir = CourseDirectory(config=config, root=root)
-    coursedir.assignment_id, coursedir.student_id = assignment, "*"
-    converter = FeedbackConverter(coursedir=coursedir, config=config, students=students)
+    assignments = sorted({assignment for assignment, _ in submissions})
+    coursedir.assignment_id = assignments[0] if len(assignments) == 1 else "*"
+    coursedir.student_id = "*"
+    converter = FeedbackConverter(coursedir=coursedir, config=config, submissions=submissions)
     converter.force = True
     try:
         with shared_gradebook(coursedir.db_url):
             converter.start()
     except NbGraderException:  # nbgrader made every other page and logged this one
-        print(f"{assignment}: some feedback pages could not be made (see above)", file=sys.stderr)
+        print(
+            f"{', '.join(assignments)}: some feedback pages could not be made (see above)",
+            file=sys.stderr,
+        )
 
 
-def generate_feedback(root: Path, config, assignment: str, students: list[str], jobs: int) -> None:
-    """Make the feedback pages of ``students`` with nbgrader's converter, ``jobs`` at a time.
+def generate_feedback(root: Path, config, submissions: list[tuple[str, str]], jobs: int) -> None:
+    """The feedback pages of ``submissions`` (assignment, student), ``jobs`` workers at a time.
 
-    The workers are forked from the calling process once the kit's feedback modules are
-    imported; they convert graded notebooks to HTML and run no student code.
+    Each worker makes its share with one nbgrader converter (so one compiled template),
+    whatever the assignments. The workers are forked from the calling process once the
+    kit's feedback modules are imported; they convert graded notebooks to HTML and run no
+    student code.
     """
     import multiprocessing
 
-    workers = max(1, min(jobs, len(students) // 4))
-    chunks = [students[i::workers] for i in range(workers)]
-    work = [(str(root), config, assignment, chunk) for chunk in chunks if chunk]
+    submissions = sorted(submissions)
+    workers = max(1, min(jobs, len(submissions) // 4))
+    chunks = [submissions[i::workers] for i in range(workers)]
+    work = [(str(root), config, chunk) for chunk in chunks if chunk]
     if len(work) <= 1:
         for item in work:
             _feedback_for(item)

@@ -28,6 +28,7 @@ from nbgrader.preprocessors import NbGraderPreprocessor
 
 __all__ = [
     "AssignLatePenalties",
+    "CellLookups",
     "OverwriteCells",
     "OverwriteKernelspec",
     "SaveAutoGrades",
@@ -80,6 +81,77 @@ def notebook_session(db_url: str) -> Iterator[Gradebook]:
         gradebook.db.remove()
 
 
+class CellLookups:
+    """A gradebook whose lookups of one notebook's cells come from a few queries, not one each.
+
+    nbgrader's steps ask the gradebook for each cell of a notebook in turn (``find_grade``,
+    ``find_comment``, ``find_source_cell``, ``find_graded_cell``): a query built and run per
+    cell. Here the cells of the one notebook a step is working on are read up front, one
+    query per kind, and those four lookups are answered from them: the same objects, in the
+    same session. A lookup of anything else, and every other attribute, is the gradebook's.
+    """
+
+    def __init__(
+        self, gradebook: Gradebook, notebook: str, assignment: str, student: str | None = None
+    ) -> None:
+        self.gradebook, self.ids = gradebook, (notebook, assignment)
+        self.found: dict[tuple, object] = {}
+        self.student = student
+
+    def __getattr__(self, name: str):
+        return getattr(self.gradebook, name)
+
+    def with_source_cells(self) -> CellLookups:
+        """Read the source notebook's source cells and graded cells (grade and task cells)."""
+        from nbgrader.api import GradeCell, SourceCell, TaskCell
+
+        notebook = self.gradebook.find_notebook(*self.ids)
+        for kind, table in (("graded", TaskCell), ("graded", GradeCell), ("source", SourceCell)):
+            for cell in self.gradebook.db.query(table).filter(table.notebook_id == notebook.id):
+                self.found[(kind, cell.name, *self.ids)] = cell
+        return self
+
+    def with_entries(self, submitted=None) -> CellLookups:
+        """Read the submitted notebook's grades (with their ``max_score``) and comments."""
+        from nbgrader.api import BaseCell, Comment, Grade
+        from sqlalchemy.orm import undefer
+
+        submitted = submitted or self.gradebook.find_submission_notebook(*self.ids, self.student)
+        for kind, table, options in (
+            ("grade", Grade, [undefer(Grade.max_score)]),
+            ("comment", Comment, []),
+        ):
+            rows = (
+                self.gradebook.db.query(table, BaseCell.name)
+                .join(BaseCell, BaseCell.id == table.cell_id)
+                .filter(table.notebook_id == submitted.id)
+                .options(*options)
+            )
+            for entry, name in rows:
+                self.found[(kind, name, *self.ids, self.student)] = entry
+        return self
+
+    def find_grade(self, grade_cell: str, notebook: str, assignment: str, student: str):
+        """As nbgrader's ``Gradebook.find_grade``."""
+        key = ("grade", grade_cell, notebook, assignment, student)
+        return self.found.get(key) or self.gradebook.find_grade(*key[1:])
+
+    def find_comment(self, solution_cell: str, notebook: str, assignment: str, student: str):
+        """As nbgrader's ``Gradebook.find_comment``."""
+        key = ("comment", solution_cell, notebook, assignment, student)
+        return self.found.get(key) or self.gradebook.find_comment(*key[1:])
+
+    def find_source_cell(self, name: str, notebook: str, assignment: str):
+        """As nbgrader's ``Gradebook.find_source_cell``."""
+        key = ("source", name, notebook, assignment)
+        return self.found.get(key) or self.gradebook.find_source_cell(*key[1:])
+
+    def find_graded_cell(self, name: str, notebook: str, assignment: str):
+        """As nbgrader's ``Gradebook.find_graded_cell`` (a grade cell before a task cell)."""
+        key = ("graded", name, notebook, assignment)
+        return self.found.get(key) or self.gradebook.find_graded_cell(*key[1:])
+
+
 def ids_of(step: NbGraderPreprocessor, resources: dict) -> str:
     """Set the ids nbgrader's steps read from ``resources``; return the gradebook URL."""
     ids = resources["nbgrader"]
@@ -89,11 +161,13 @@ def ids_of(step: NbGraderPreprocessor, resources: dict) -> str:
 
 
 class OverwriteCells(nbgrader_steps.OverwriteCells):
-    """nbgrader's ``OverwriteCells`` on the shared gradebook."""
+    """nbgrader's ``OverwriteCells`` on the shared gradebook, its cells read up front."""
 
     def preprocess(self, nb, resources):
         """Restore locked and test cells (and missing ones) from the source notebook."""
-        with notebook_session(ids_of(self, resources)) as self.gradebook:
+        with notebook_session(ids_of(self, resources)) as gradebook:
+            lookups = CellLookups(gradebook, self.notebook_id, self.assignment_id)
+            self.gradebook = lookups.with_source_cells()
             nb, resources = NbGraderPreprocessor.preprocess(self, nb, resources)
             if self.add_missing_cells:
                 nb, resources = self.add_missing_grade_cells(nb, resources)
@@ -133,6 +207,7 @@ def one_transaction(gradebook: Gradebook) -> Iterator[None]:
 class SaveAutoGrades(nbgrader_steps.SaveAutoGrades):
     """nbgrader's ``SaveAutoGrades`` (its cell by cell scores and comments), shared gradebook.
 
+    The notebook's grades and comments are read up front (:class:`CellLookups`).
     nbgrader commits after every cell; here a notebook's scores and comments are one
     transaction (:func:`one_transaction`), so saving that fails half way through a
     notebook leaves none of its scores in the gradebook.
@@ -140,8 +215,10 @@ class SaveAutoGrades(nbgrader_steps.SaveAutoGrades):
 
     def preprocess(self, nb, resources):
         """Save each graded cell's automatic score and each answer's automatic comment."""
-        with notebook_session(ids_of(self, resources)) as self.gradebook:
-            with one_transaction(self.gradebook):
+        with notebook_session(ids_of(self, resources)) as gradebook:
+            with one_transaction(gradebook):
+                ids = (self.notebook_id, self.assignment_id, self.student_id)
+                self.gradebook = CellLookups(gradebook, *ids).with_entries()
                 return NbGraderPreprocessor.preprocess(self, nb, resources)
 
 

@@ -10,8 +10,8 @@ content is not graded again, so a run stopped half way is finished by running it
 one whose run is still valid but whose judges changed is judged again from its record,
 without running it (:mod:`gradertests.grading.rejudge`); ``--force`` grades everything.
 Nothing under ``submitted/`` is written. A broken submission is a graded submission with
-zeros and a reason. At the end: feedback pages, ``grades.csv`` and the class report
-``reports/<assignment>.html``.
+zeros and a reason. At the end: the class report ``reports/<assignment>.html``, feedback
+pages and ``grades.csv``.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from gradertests.course.config import gradebook_url, load_config
 from gradertests.course.layout import Course, present_assignments
 from gradertests.grading import gradebook, rejudge
 from gradertests.grading.gradebook_steps import shared_gradebook
+from gradertests.grading.judge_worker import judge_worker
 from gradertests.grading.limits import Limits, from_config
 from gradertests.grading.pipeline import (
     CLASS_STEPS,
@@ -33,6 +34,7 @@ from gradertests.grading.pipeline import (
     RUN_STEPS,
     SANITIZE,
     ClassRun,
+    Run,
     preprocessors,
 )
 from gradertests.grading.pool import NotIsolated
@@ -138,22 +140,21 @@ def grade(
             gradebook.ensure_assignment(course, grading.config, assignment)
             pending += [(assignment, student) for student in submissions(course, assignment)]
         progress = Progress(len(pending))
-        with tempfile.TemporaryDirectory(prefix="graspkit-grade-") as scratch:
+        with tempfile.TemporaryDirectory(prefix="graspkit-grade-") as scratch, judge_worker():
             scheduler = Scheduler(
                 course, limits, Path(scratch), grading.prepare, grading.record, jobs
             )
             graded = scheduler.run(pending, unisolated_ok, progress.step)
         rejudge.say_rejudged(grading.rejudged)
-        records = {
-            assignment: _after_class(grading, assignment, graded, jobs, feedback)
-            for assignment in assignments
-        }
+        records = {assignment: _after_class(grading, assignment) for assignment in assignments}
+        fresh = [(job.assignment, job.student) for job in graded] + grading.rejudged
+        run = Run(course, grading.config, fresh, jobs=jobs, feedback=feedback)
         for step in RUN_STEPS:
-            step(course, grading.config)
+            step(run)
         return records
 
 
-def _after_class(grading: _Grading, assignment: str, graded, jobs: int, feedback: bool) -> dict:
+def _after_class(grading: _Grading, assignment: str) -> dict:
     """Read the class's grade records and run the class steps; return the records."""
     course = grading.course
     records = {}
@@ -161,11 +162,7 @@ def _after_class(grading: _Grading, assignment: str, graded, jobs: int, feedback
         found = read_record(course.path("autograded", assignment, student).parent / RECORD)
         if found:
             records[student] = found
-    fresh = [job.student for job in graded if job.assignment == assignment]
-    fresh += [s for a, s in grading.rejudged if a == assignment]
-    run = ClassRun(
-        course, grading.config, assignment, records, fresh=fresh, jobs=jobs, feedback=feedback
-    )
+    run = ClassRun(course, grading.config, assignment, records)
     for step in CLASS_STEPS:
         step(run)
     return records

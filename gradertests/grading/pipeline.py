@@ -12,9 +12,10 @@ they exist:
    outcomes are judged by the check's pure judge (:mod:`gradertests.grading.record`);
 4. :data:`RECORDERS` -- nbgrader writes the scores into the gradebook.
 
-Per class, once its submissions are graded: :data:`CLASS_STEPS` -- feedback pages
-(``nbgrader generate_feedback``'s converter) and the class report; then, once per run,
-:data:`RUN_STEPS` -- ``grades.csv`` (nbgrader's CSV exporter, every assignment at once).
+Per class, once its submissions are graded: :data:`CLASS_STEPS` -- the class report; then,
+once per run, :data:`RUN_STEPS` -- feedback pages (``nbgrader generate_feedback``'s converter,
+every assignment's pages at once) and ``grades.csv`` (nbgrader's CSV exporter, every
+assignment at once).
 """
 
 from __future__ import annotations
@@ -25,7 +26,15 @@ from dataclasses import dataclass, field
 from gradertests.course.layout import Course
 from gradertests.grading import gradebook
 
-__all__ = ["CLASS_STEPS", "RECORDERS", "RUN_STEPS", "SANITIZE", "ClassRun", "preprocessors"]
+__all__ = [
+    "CLASS_STEPS",
+    "RECORDERS",
+    "RUN_STEPS",
+    "SANITIZE",
+    "ClassRun",
+    "Run",
+    "preprocessors",
+]
 
 #: The kit's steps that share one open gradebook per process (nbgrader's open their own
 #: for every notebook): :mod:`gradertests.grading.gradebook_steps`.
@@ -67,28 +76,7 @@ def preprocessors(config, names: list[str]) -> list:
     return [step(name)(config=config) for name in names]
 
 
-# --- the class's steps -------------------------------------------------------------------
-
-
-def feedback_pages(run: ClassRun) -> None:
-    """Feedback pages for the students graded in this run, with nbgrader's converter.
-
-    :func:`gradertests.grading.feedback.generate_feedback`: one converter, exporter and
-    compiled template per worker; the workers are forked from the grading process and
-    run no student code.
-    """
-    if not run.feedback:
-        return
-    from gradertests.grading.feedback import generate_feedback
-
-    generate_feedback(run.course.root, run.config, run.assignment, run.fresh, run.jobs)
-
-
-def class_report(run: ClassRun) -> None:
-    """``reports/<assignment>.html``: the class's scores and reasons, per cell."""
-    from gradertests.grading.report import write_report
-
-    write_report(run.course, run.assignment, run.records)
+# --- the class's steps and the run's ----------------------------------------------------
 
 
 @dataclass
@@ -99,17 +87,46 @@ class ClassRun:
     config: object
     assignment: str
     records: dict[str, dict]
-    fresh: list[str] = field(default_factory=list)  # the students graded in this run
+
+
+@dataclass
+class Run:
+    """What the run's steps are given, once every class is graded."""
+
+    course: Course
+    config: object
+    fresh: list[tuple[str, str]] = field(default_factory=list)  # (assignment, student) graded
     jobs: int = 1
     feedback: bool = True
 
 
-def grades_csv(course: Course, config) -> None:
+def class_report(run: ClassRun) -> None:
+    """``reports/<assignment>.html``: the class's scores and reasons, per cell."""
+    from gradertests.grading.report import write_report
+
+    write_report(run.course, run.assignment, run.records)
+
+
+def feedback_pages(run: Run) -> None:
+    """Feedback pages for the submissions graded in this run, with nbgrader's converter.
+
+    :func:`gradertests.grading.feedback.generate_feedback`: one converter, exporter and
+    compiled template per worker, for every assignment; the workers are forked from the
+    grading process and run no student code.
+    """
+    if not run.feedback:
+        return
+    from gradertests.grading.feedback import generate_feedback
+
+    generate_feedback(run.course.root, run.config, run.fresh, run.jobs)
+
+
+def grades_csv(run: Run) -> None:
     """``grades.csv`` at the course root, with nbgrader's CSV exporter: every assignment's."""
-    gradebook.export_grades(course, config)
+    gradebook.export_grades(run.course, run.config)
 
 
 #: After grading, for each assignment, in order.
-CLASS_STEPS: list[Callable[[ClassRun], None]] = [feedback_pages, class_report]
-#: After the class steps of every assignment, once per run.
-RUN_STEPS: list[Callable[[Course, object], None]] = [grades_csv]
+CLASS_STEPS: list[Callable[[ClassRun], None]] = [class_report]
+#: After the class steps of every assignment, once per run, in order.
+RUN_STEPS: list[Callable[[Run], None]] = [feedback_pages, grades_csv]

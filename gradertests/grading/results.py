@@ -23,7 +23,7 @@ from typing import Any
 import nbformat
 import nbformat.validator
 
-from gradertests.grading import events
+from gradertests.grading import events, judge_worker
 from gradertests.harness import Verdict, judge, outcome_from_wire
 
 __all__ = [
@@ -79,19 +79,28 @@ def bounded(work: Callable[[], Verdict], seconds: float) -> Verdict | None:
         return None
 
 
-def judge_all(pairs: list[tuple], seconds: float = JUDGE_SECONDS) -> list[Verdict | None]:
-    """The verdicts of ``(hidden, result)`` pairs, judged in one worker (one fork per notebook).
+def _verdicts(pairs: list[tuple]) -> list[dict]:
+    return [asdict(verdict_of_result(hidden, result)) for hidden, result in pairs]
 
-    When that worker fails or runs past ``seconds`` per pair, each pair is judged again in
-    a worker of its own, so one result built to stall the judge costs only its own cell.
+
+def judge_all(pairs: list[tuple], seconds: float = JUDGE_SECONDS) -> list[Verdict | None]:
+    """The verdicts of ``(hidden, result)`` pairs (a notebook's), judged in one worker.
+
+    The worker is the run's (:func:`gradertests.grading.judge_worker.judge_worker`); outside
+    a run, or for checks that do not pickle (a judge patched with a lambda), one forked for
+    these pairs. When it fails or runs past ``seconds`` per pair, each
+    pair is judged again in a worker of its own, so one result built to stall the judge
+    costs only its own cell.
     """
     if not pairs:
         return []
-
-    def work() -> list[dict]:
-        return [asdict(verdict_of_result(hidden, result)) for hidden, result in pairs]
-
-    data = bounded_data(work, seconds * len(pairs))
+    worker, limit = judge_worker.current(), seconds * len(pairs)
+    try:
+        data = worker.run(_verdicts, pairs, limit) if worker else None
+    except TypeError:  # work the worker cannot be sent
+        worker = None
+    if worker is None:
+        data = bounded_data(lambda: _verdicts(pairs), limit)
     if isinstance(data, list) and len(data) == len(pairs):
         with contextlib.suppress(TypeError):
             return [Verdict(**item) for item in data]

@@ -34,6 +34,7 @@ from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, HOSTILE_ELSEWHERE
 from gradertests.grading import RECORD
 from gradertests.grading.hidden import hidden_calls as _hidden_calls
 from gradertests.grading.hidden import hidden_cells as _hidden_cells
+from gradertests.grading.judge_worker import current, judge_worker
 from gradertests.grading.results import bounded, event_from_line
 from gradertests.grading.seeds import SECRET_VARIABLE
 from gradertests.harness import Call, Outcome, Verdict, judge, outcome_from_wire
@@ -226,6 +227,28 @@ def test_a_judgement_that_never_ends_is_stopped():
 
     assert bounded(forever, 1.0) is None
     assert bounded(lambda: Verdict(True, "f: passed.", 1), 30.0) == Verdict(True, "f: passed.", 1)
+
+
+def _judge_forever(_argument: object) -> None:
+    while True:
+        pass
+
+
+def test_the_runs_judging_worker_is_kept_and_replaced_when_it_overruns():
+    with judge_worker() as worker:
+        assert current() is worker
+        assert worker.run(sorted, [2, 1], 30.0) == [1, 2]
+        first = worker.pid
+        assert worker.run(sorted, [3, 1], 30.0) == [1, 3] and worker.pid == first
+        # its requests and replies are all it holds of ours (not the zygote's pipe, say)
+        held = {int(fd) for fd in os.listdir(f"/proc/{first}/fd")} - {0, 1, 2}
+        assert len(held) == 2
+        assert worker.run(_judge_forever, None, 1.0) is None
+        assert worker.pid is None and not Path(f"/proc/{first}").exists()
+        assert worker.run(int, "not a number", 30.0) is None  # raised: no answer
+        assert worker.run(sorted, [2, 1], 30.0) == [1, 2] and worker.pid != first
+        last = worker.pid
+    assert current() is None and not Path(f"/proc/{last}").exists()
 
 
 def test_lines_of_a_results_file_that_are_not_events_are_refused():
