@@ -171,17 +171,37 @@ class Course:
         return Path(target)
 
     def scores(self, assignment: str) -> dict[str, dict[str, CellScore]]:
-        """Every student's score per graded cell of ``assignment``, from the gradebook."""
-        from nbgrader.api import Gradebook
+        """Every student's score per graded cell of ``assignment``, from the gradebook.
+
+        One query for the class (walking nbgrader's objects costs two per cell); a student
+        whose submission has no graded cells maps to ``{}``, and an assignment the gradebook
+        does not know raises nbgrader's ``MissingEntry``.
+        """
+        from nbgrader.api import (
+            BaseCell,
+            Grade,
+            Gradebook,
+            SubmittedAssignment,
+            SubmittedNotebook,
+        )
+        from sqlalchemy.orm import undefer
 
         result: dict[str, dict[str, CellScore]] = {}
         with Gradebook(self.gradebook_url()) as gradebook:
-            for submission in gradebook.assignment_submissions(assignment):
-                cells = {}
-                for notebook in submission.notebooks:
-                    for grade in notebook.grades:
-                        cells[grade.name] = CellScore(
-                            grade.score, grade.max_score, bool(grade.needs_manual_grade)
-                        )
-                result[submission.student.id] = cells
+            found = gradebook.find_assignment(assignment)
+            rows = (
+                gradebook.db.query(SubmittedAssignment.student_id, BaseCell.name, Grade)
+                .select_from(SubmittedAssignment)
+                .outerjoin(SubmittedNotebook)
+                .outerjoin(Grade, Grade.notebook_id == SubmittedNotebook.id)
+                .outerjoin(BaseCell, BaseCell.id == Grade.cell_id)
+                .filter(SubmittedAssignment.assignment_id == found.id)
+                .options(undefer(Grade.max_score))
+            )
+            for student, name, grade in rows:
+                cells = result.setdefault(student, {})
+                if grade is not None:
+                    cells[name] = CellScore(
+                        grade.score, grade.max_score, bool(grade.needs_manual_grade)
+                    )
         return result

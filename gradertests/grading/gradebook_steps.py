@@ -191,12 +191,12 @@ class OverwriteKernelspec(nbgrader_steps.OverwriteKernelspec):
 def one_transaction(gradebook: Gradebook) -> Iterator[None]:
     """The block's writes committed together at its end, though nbgrader commits each one.
 
-    Inside the block a commit of ``gradebook.db`` only flushes (the queries that follow
-    see the writes); the block commits once when it ends without an error. When it
-    fails, nothing of it is committed.
+    Inside the block a commit of ``gradebook.db`` does nothing: nbgrader's session flushes
+    the writes before each query that follows (``autoflush``), and the block commits them
+    all once when it ends without an error. When it fails, nothing of it is committed.
     """
     session = gradebook.db
-    session.commit = session.flush  # an attribute of this session, over the class's method
+    session.commit = lambda: None  # an attribute of this session, over the class's method
     try:
         yield
     finally:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import traceback
 
+import fastjsonschema
 import jsonschema
 import nbformat
 from nbgrader import utils
@@ -103,8 +104,9 @@ class _SchemaCheckedOnce(BaseMetadataValidator):
     """The schema step of nbgrader's metadata check, the schema itself checked once.
 
     nbgrader validates each cell's metadata with ``jsonschema.validate``, which checks
-    the schema against the JSON Schema meta-schema every time; here a validator of the
-    schema, checked when it is made, validates the cells. A cell of another schema
+    the schema against the JSON Schema meta-schema every time; here the schema, checked
+    once, is compiled with fastjsonschema (nbformat's fast validator), and only metadata it
+    refuses is validated again with jsonschema, for nbgrader's own error. A cell of another schema
     version goes to nbgrader's own step, which says it is too old or too new.
     """
 
@@ -113,12 +115,19 @@ class _SchemaCheckedOnce(BaseMetadataValidator):
         cls = jsonschema.validators.validator_for(self.schema)
         cls.check_schema(self.schema)
         self._cells = cls(self.schema)
+        # nbformat's fast validator says yes or no; jsonschema finds nbgrader's error
+        self._valid = fastjsonschema.compile(self.schema, use_default=False)
 
     def validate_cell(self, cell) -> None:
-        """Validate the cell's nbgrader metadata against the prepared validator."""
+        """Validate the cell's nbgrader metadata against the prepared validators."""
         meta = cell.metadata.get("nbgrader")
         if meta is None or meta.get("schema_version", 0) != self.schema_version:
             return super().validate_cell(cell)
+        try:
+            self._valid(meta)
+            return None
+        except fastjsonschema.JsonSchemaException:
+            pass
         error = jsonschema.exceptions.best_match(self._cells.iter_errors(meta))
         if error is not None:
             raise error

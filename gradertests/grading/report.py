@@ -1,23 +1,22 @@
 """The class report of an assignment: what staff look at first after a deadline.
 
-``reports/<assignment>.html`` is one self-contained page (figures embedded as PNG):
-the class's score per question drawn as a histogram, the most frequent failure
-reasons per question, and the submissions that hit a limit or crashed the kernel.
+``reports/<assignment>.html`` is one self-contained page: the class's score per question
+drawn as a histogram (inline SVG, drawn by the template from :func:`histogram`), the most
+frequent failure reasons per question, and the submissions that hit a limit or crashed
+the kernel.
 The page is the jinja2 template ``templates/class_report.html.j2`` (autoescaped);
 this module only gathers what it shows.
 """
 
 from __future__ import annotations
 
-import base64
 import functools
-import io
 from collections import Counter
 from pathlib import Path
 
 from gradertests.course.layout import Course
 
-__all__ = ["TEMPLATE", "question_summaries", "write_report"]
+__all__ = ["TEMPLATE", "histogram", "question_summaries", "write_report"]
 
 #: The report's template, in the kit's templates folder.
 TEMPLATE = "class_report.html.j2"
@@ -26,23 +25,62 @@ TEMPLATES = Path(__file__).parents[1] / "templates"
 TOP_REASONS = 5
 
 
-def _histogram(name: str, scores: list[float], max_score: float) -> str:
-    """The scores of one question drawn as a histogram: a base64 PNG.
+#: The size of a histogram, in CSS pixels, and the margins of its plot area.
+WIDTH, HEIGHT, LEFT, RIGHT, TOP, BOTTOM = 288, 192, 48, 12, 28, 40
 
-    Drawn on a bare ``Figure`` with a fixed layout: no pyplot state, no layout solver,
-    which made the report a noticeable part of a run's fixed cost.
+
+def histogram(scores: list[float], max_score: float) -> dict:
+    """The scores of one question as a histogram the report's template draws (inline SVG).
+
+    Half-point bins from 0 to ``max_score`` (numpy's, last bin closed), each bar placed
+    in the plot area; ``ticks`` label the y axis with whole counts.
+
+    Examples
+    --------
+    >>> drawn = histogram([0.0, 1.0, 1.0, 2.0], 2.0)
+    >>> [bar["count"] for bar in drawn["bars"]], drawn["ticks"][-1]["count"]
+    ([1, 0, 2, 0, 1], 2)
+    >>> drawn["bars"][2]["label"]
+    '2 submissions with 0.8 to 1.2 points'
     """
-    from matplotlib.figure import Figure
+    import numpy as np
 
-    fig = Figure(figsize=(3.6, 2.4))
-    fig.subplots_adjust(left=0.2, right=0.95, bottom=0.22, top=0.86)
-    ax = fig.add_subplot()
     bins = max(2, int(max_score * 2) + 1) if max_score else 2
-    ax.hist(scores, bins=bins, range=(0, max_score or 1), color="tab:blue", edgecolor="white")
-    ax.set(title=name, xlabel="points", ylabel="submissions")
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=80)
-    return base64.b64encode(buffer.getvalue()).decode()
+    counts, edges = np.histogram(scores, bins=bins, range=(0, max_score or 1))
+    top = max(1, int(counts.max()))
+    width, height = WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM
+    step = width / bins
+    bars = [
+        {
+            "x": round(LEFT + i * step, 1),
+            "width": round(step, 1),
+            "y": round(TOP + height * (1 - count / top), 1),
+            "height": round(height * count / top, 1),
+            "count": int(count),
+            "label": f"{count} submission{'s' if count != 1 else ''} with "
+            f"{edges[i]:.2g} to {edges[i + 1]:.2g} points",
+        }
+        for i, count in enumerate(counts)
+    ]
+    ticks = [
+        {"count": c, "y": round(TOP + height * (1 - c / top), 1)}
+        for c in sorted({0, top // 2, top})
+    ]
+    edges_drawn = [{"x": round(LEFT + i * step, 1), "value": f"{e:g}"} for i, e in enumerate(edges)]
+    every = max(1, len(edges_drawn) // 6)  # at most about six labels on the x axis
+    return {
+        "bars": bars,
+        "ticks": ticks,
+        "edges": edges_drawn[::every],
+        "size": {
+            "width": WIDTH,
+            "height": HEIGHT,
+            "left": LEFT,
+            "right": WIDTH - RIGHT,
+            "top": TOP,
+            "bottom": HEIGHT - BOTTOM,
+        },
+    }
 
 
 def question_summaries(scores: dict, records: dict[str, dict]) -> list[dict]:
@@ -93,9 +131,7 @@ def write_report(course: Course, assignment: str, records: dict[str, dict]) -> P
     scores = course.scores(assignment)
     questions = question_summaries(scores, records)
     for question in questions:
-        question["histogram"] = _histogram(
-            question["name"], question["scores"], question["max_score"]
-        )
+        question["histogram"] = histogram(question["scores"], question["max_score"])
     limited = [
         (student, cell, limit)
         for student, record in sorted(records.items())

@@ -139,7 +139,7 @@ def test_submissions_are_never_modified_and_a_report_is_written(hostile_class):
     assert _tree_digest(course.root / "submitted") == before
     report = (course.root / "reports" / f"{ASSIGNMENT}.html").read_text()
     questions = [name for name, score in scores["alex_full"].items() if score.max_score > 0]
-    assert report.count("data:image/png;base64,") == len(questions) == len(cells) + 1
+    assert report.count('<svg class="histogram"') == len(questions) == len(cells) + 1
     assert "loop_forever" in report and "memory_bomb" in report  # who hit a limit
     assert html.escape(records["casey_partial"]["reasons"]["test_solve_qp"], quote=False) in report
     assert (course.root / "grades.csv").read_text().count("\n") == len(records) + 1

@@ -15,6 +15,8 @@ import sys
 
 import nbformat
 import pytest
+from hypothesis import HealthCheck, given, note, settings
+from hypothesis import strategies as st
 from nbgrader.nbgraderformat import ValidationError
 from nbgrader.preprocessors import CheckCellMetadata
 
@@ -60,6 +62,63 @@ def test_check_cell_metadata_once_decides_as_nbgrader(damage):
             verdicts.append(type(error).__name__)
     assert verdicts[0] == verdicts[1]
     assert (verdicts[0] == "valid") == (damage is _nothing)
+
+
+_ODD = st.one_of(
+    st.none(),
+    st.integers(-2, 5),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(alphabet="ab_-1 \n$", max_size=34),
+    st.lists(st.integers(), max_size=2),
+)
+#: Well-formed values of each key of nbgrader's cell metadata (schema version 3).
+_WELL_FORMED = {
+    "grade": st.booleans(),
+    "locked": st.booleans(),
+    "solution": st.booleans(),
+    "task": st.booleans(),
+    "grade_id": st.sampled_from(["q1", "test_solve_lp", "a-b"]),
+    "points": st.sampled_from([0, 1, 2.5]),
+    "checksum": st.just("0123456789abcdef" * 2),
+    "cell_type": st.sampled_from(["code", "markdown", "raw"]),
+}
+
+
+@st.composite
+def _metadata(draw) -> dict:
+    """Cell metadata that is mostly well formed: present keys, then a few values gone wrong."""
+    optional = draw(
+        st.sets(st.sampled_from(["task", "grade_id", "points", "checksum", "cell_type"]))
+    )
+    keys = ["grade", "locked", "solution", *sorted(optional)]
+    meta = {"schema_version": 3} | {key: draw(_WELL_FORMED[key]) for key in keys}
+    for key in draw(st.lists(st.sampled_from([*meta, "extra"]), max_size=2)):
+        if draw(st.booleans()):
+            meta[key] = draw(_ODD | st.booleans())
+        else:
+            meta.pop(key, None)
+    return meta
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(meta=_metadata(), cell_type=st.sampled_from(["code", "markdown"]))
+def test_the_fast_metadata_check_decides_as_nbgraders_on_any_metadata(meta, cell_type):
+    cell = (nbformat.v4.new_code_cell if cell_type == "code" else nbformat.v4.new_markdown_cell)()
+    cell.metadata["nbgrader"] = meta
+    notebook = nbformat.v4.new_notebook(cells=[cell])
+    verdicts = []
+    for step in (CheckCellMetadata(), CheckCellMetadataOnce()):
+        checked = copy.deepcopy(notebook)
+        try:
+            step(checked, {})
+            verdicts.append("valid")
+        except ValidationError as error:
+            verdicts.append(str(error))
+        except Exception as error:  # nbgrader's schema-version errors
+            verdicts.append(type(error).__name__)
+        assert checked == notebook, "the check changed the notebook"
+    assert verdicts[0] == verdicts[1]
+    note(verdicts[0])
 
 
 def test_one_gradebook_inside_a_run_and_none_kept_outside(tmp_path, monkeypatch):

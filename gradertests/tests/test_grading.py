@@ -9,6 +9,7 @@ import html
 import nbformat
 import pytest
 
+from gradertests.course.layout import CellScore
 from gradertests.tests.conftest import assignment_params, errors_and_stderr
 
 
@@ -107,3 +108,18 @@ def test_feedback_gives_reasons_and_export_lists_every_student(assignment, grade
     csv = graded.course.export_grades(tmp_path / "grades.csv").read_text()
     for student in graded.submissions:
         assert f",{student}," in csv
+
+
+@pytest.mark.parametrize("assignment", assignment_params())
+def test_scores_read_in_one_query_are_what_nbgraders_objects_hold(assignment, graded):
+    from nbgrader.api import Gradebook
+
+    walked = {}
+    with Gradebook(graded.course.gradebook_url()) as gradebook:
+        for submission in gradebook.assignment_submissions(assignment):
+            walked[submission.student.id] = {
+                grade.name: CellScore(grade.score, grade.max_score, bool(grade.needs_manual_grade))
+                for notebook in submission.notebooks
+                for grade in notebook.grades
+            }
+    assert walked and graded.course.scores(assignment) == walked
