@@ -85,10 +85,11 @@ class CellLookups:
     """A gradebook whose lookups of one notebook's cells come from a few queries, not one each.
 
     nbgrader's steps ask the gradebook for each cell of a notebook in turn (``find_grade``,
-    ``find_comment``, ``find_source_cell``, ``find_graded_cell``): a query built and run per
-    cell. Here the cells of the one notebook a step is working on are read up front, one
-    query per kind, and those four lookups are answered from them: the same objects, in the
-    same session. A lookup of anything else, and every other attribute, is the gradebook's.
+    ``find_comment``, ``find_source_cell``, ``find_graded_cell``; ``find_notebook`` twice):
+    a query built and run per cell. Here the cells of the one notebook a step is working on
+    are read up front, one query per kind, and those lookups are answered from them: the
+    same objects, in the same session. A lookup of anything else, and every other
+    attribute, is the gradebook's.
     """
 
     def __init__(
@@ -103,12 +104,15 @@ class CellLookups:
 
     def with_source_cells(self) -> CellLookups:
         """Read the source notebook's source cells and graded cells (grade and task cells)."""
-        from nbgrader.api import GradeCell, SourceCell, TaskCell
+        from nbgrader.api import GradeCell, TaskCell
 
         notebook = self.gradebook.find_notebook(*self.ids)
-        for kind, table in (("graded", TaskCell), ("graded", GradeCell), ("source", SourceCell)):
+        self.found[("notebook", *self.ids)] = notebook
+        for cell in notebook.source_cells:  # loaded once, for nbgrader's missing-cell steps too
+            self.found[("source", cell.name, *self.ids)] = cell
+        for table in (TaskCell, GradeCell):  # whole rows: their max_score without a query each
             for cell in self.gradebook.db.query(table).filter(table.notebook_id == notebook.id):
-                self.found[(kind, cell.name, *self.ids)] = cell
+                self.found[("graded", cell.name, *self.ids)] = cell
         return self
 
     def with_entries(self, submitted=None) -> CellLookups:
@@ -130,6 +134,11 @@ class CellLookups:
             for entry, name in rows:
                 self.found[(kind, name, *self.ids, self.student)] = entry
         return self
+
+    def find_notebook(self, name: str, assignment: str):
+        """As nbgrader's ``Gradebook.find_notebook``."""
+        key = ("notebook", name, assignment)
+        return self.found.get(key) or self.gradebook.find_notebook(*key[1:])
 
     def find_grade(self, grade_cell: str, notebook: str, assignment: str, student: str):
         """As nbgrader's ``Gradebook.find_grade``."""

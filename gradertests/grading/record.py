@@ -199,4 +199,4 @@ def record(course: Course, config, job, recorders: list) -> dict:
 def write_record(folder: Path, entry: dict) -> None:
     """Write a grade record beside its autograded notebook."""
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / RECORD).write_text(json.dumps(entry, indent=1))
+    (folder / RECORD).write_text(json.dumps(entry))  # compact: indenting is Python's slow encoder

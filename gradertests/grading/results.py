@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import select
 import signal
 import time
@@ -161,13 +162,39 @@ def writable(data: Any) -> Any:
     return data
 
 
+#: A JSON escape of half a surrogate pair (``\\uD800`` to ``\\uDFFF``), in either case.
+SURROGATE_ESCAPE = re.compile(rb"\\u[dD][89a-fA-F]")
+
+
+def _surrogate_free(line: bytes) -> bool:
+    r"""Whether no string read from ``line`` can hold a lone surrogate (most lines: quick).
+
+    Only strict UTF-8 without a surrogate escape is; anything else goes through
+    :func:`writable`.
+
+    Examples
+    --------
+    >>> _surrogate_free(b'{"text": "caf\xc3\xa9 \\u00e9"}'), _surrogate_free(b'"\\ud800"')
+    (True, False)
+    >>> _surrogate_free(b'"\xed\xa0\x80"')  # a surrogate encoded as if it were UTF-8
+    False
+    """
+    try:
+        line.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return SURROGATE_ESCAPE.search(line) is None
+
+
 def event_from_line(line: bytes, cells: list) -> dict | None:
     """One line of a child's results file as an event of the expected shape, else None.
 
     ``cells`` are the notebook's cells: an event names a code cell among them by its index.
     """
     try:
-        event = writable(json.loads(line))
+        event = json.loads(line)
+        if not _surrogate_free(line):
+            event = writable(event)
     except (ValueError, RecursionError, MemoryError):
         return None
     if not isinstance(event, dict):

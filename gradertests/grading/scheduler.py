@@ -58,7 +58,9 @@ def read_events(attempt: Attempt) -> list[dict]:
     Student code can write to the results file the child holds open, so a line may be
     anything: it can cost the student the cells whose events it spoils, nothing more.
     """
-    found = []
+    found: list[dict] = []
+    if attempt.results.stat().st_size <= attempt.offset:  # nothing new: not even opened
+        return found
     with attempt.results.open("rb") as handle:
         handle.seek(attempt.offset)
         for line in handle:

@@ -251,6 +251,18 @@ def test_the_runs_judging_worker_is_kept_and_replaced_when_it_overruns():
     assert current() is None and not Path(f"/proc/{last}").exists()
 
 
+def test_half_surrogates_in_a_results_line_become_writable_text():
+    cells = [nbformat.v4.new_code_cell("1")]
+    line = (
+        b'{"event": "cell", "cell": 0, "limit": null, "hidden": null, "outputs": [{"text": "%s"}]}'
+    )
+    halves = (b"\\ud800", b"x \\uDFFF", b"\\udc00", b"\xed\xa0\x80")
+    for text, expected in [(h, None) for h in halves] + [(b"caf\xc3\xa9 \\u00e9", "café é")]:
+        written = event_from_line(line % text, cells)["outputs"][0]["text"]
+        written.encode("utf-8")  # a notebook file can hold it
+        assert written == expected if expected else "?" in written
+
+
 def test_lines_of_a_results_file_that_are_not_events_are_refused():
     cells = [nbformat.v4.new_code_cell("1")]
 
