@@ -135,30 +135,29 @@ class CellLookups:
                 self.found[(kind, name, *self.ids, self.student)] = entry
         return self
 
+    def _found(self, kind: str, method: str, *ids: str):
+        """What the read-up-front cells hold for ``(kind, *ids)``; else the gradebook's answer."""
+        return self.found.get((kind, *ids)) or getattr(self.gradebook, method)(*ids)
+
     def find_notebook(self, name: str, assignment: str):
         """As nbgrader's ``Gradebook.find_notebook``."""
-        key = ("notebook", name, assignment)
-        return self.found.get(key) or self.gradebook.find_notebook(*key[1:])
+        return self._found("notebook", "find_notebook", name, assignment)
 
     def find_grade(self, grade_cell: str, notebook: str, assignment: str, student: str):
         """As nbgrader's ``Gradebook.find_grade``."""
-        key = ("grade", grade_cell, notebook, assignment, student)
-        return self.found.get(key) or self.gradebook.find_grade(*key[1:])
+        return self._found("grade", "find_grade", grade_cell, notebook, assignment, student)
 
     def find_comment(self, solution_cell: str, notebook: str, assignment: str, student: str):
         """As nbgrader's ``Gradebook.find_comment``."""
-        key = ("comment", solution_cell, notebook, assignment, student)
-        return self.found.get(key) or self.gradebook.find_comment(*key[1:])
+        return self._found("comment", "find_comment", solution_cell, notebook, assignment, student)
 
     def find_source_cell(self, name: str, notebook: str, assignment: str):
         """As nbgrader's ``Gradebook.find_source_cell``."""
-        key = ("source", name, notebook, assignment)
-        return self.found.get(key) or self.gradebook.find_source_cell(*key[1:])
+        return self._found("source", "find_source_cell", name, notebook, assignment)
 
     def find_graded_cell(self, name: str, notebook: str, assignment: str):
         """As nbgrader's ``Gradebook.find_graded_cell`` (a grade cell before a task cell)."""
-        key = ("graded", name, notebook, assignment)
-        return self.found.get(key) or self.gradebook.find_graded_cell(*key[1:])
+        return self._found("graded", "find_graded_cell", name, notebook, assignment)
 
 
 def ids_of(step: NbGraderPreprocessor, resources: dict) -> str:

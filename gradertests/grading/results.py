@@ -89,9 +89,8 @@ def judge_all(pairs: list[tuple], seconds: float = JUDGE_SECONDS) -> list[Verdic
 
     The worker is the run's (:func:`gradertests.grading.judge_worker.judge_worker`); outside
     a run, or for checks that do not pickle (a judge patched with a lambda), one forked for
-    these pairs. When it fails or runs past ``seconds`` per pair, each
-    pair is judged again in a worker of its own, so one result built to stall the judge
-    costs only its own cell.
+    these pairs. When it fails or runs past ``seconds`` per pair, each pair is judged again
+    in a worker of its own, so one result built to stall the judge costs only its own cell.
     """
     if not pairs:
         return []
