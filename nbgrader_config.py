@@ -23,6 +23,12 @@ c.CourseDirectory.feedback_directory = "feedback"
 # "/srv/nbgrader/exchange", here or with the environment variable GRASPKIT_EXCHANGE.
 c.Exchange.root = os.environ.get("GRASPKIT_EXCHANGE") or os.path.join(COURSE_ROOT, "exchange")
 
+# The kit's exchange classes (graspkit/exchange.py says what each refuses), for every
+# nbgrader command and the formgrader alike.
+from graspkit.exchange import STAFF_EXCHANGE, configure  # noqa: E402
+
+configure(c, STAFF_EXCHANGE)
+
 # The kit's own settings are c.GraspkitCourse.* and c.GraspkitGrade.*, each described in
 # gradertests/course/config.py; the kit's commands stop on a misspelled one or a wrong type.
 

@@ -1,0 +1,84 @@
+"""The course's nbgrader exchange, trusting nothing a student wrote.
+
+nbgrader moves assignments, submissions and feedback through a shared folder (the
+exchange) with the classes of :mod:`nbgrader.exchange.default`; nbgrader picks them
+through ``c.ExchangeFactory``. This module holds the kit's subclasses of those, for
+both sides of a course:
+
+- students (the student environment, ``make lab``): :data:`STUDENT_EXCHANGE`;
+- staff (``nbgrader_config.py`` of the course, the formgrader): :data:`STAFF_EXCHANGE`.
+
+It holds no answer and nothing of the course: it lives in the student library so that
+a student's Jupyter (which has no ``gradertests``) submits and fetches with it.
+
+Examples
+--------
+>>> sorted(STAFF_EXCHANGE) == sorted(set(STAFF_EXCHANGE))
+True
+>>> all(path.startswith("graspkit.exchange.") for path in STUDENT_EXCHANGE.values())
+True
+"""
+
+from __future__ import annotations
+
+from nbgrader.exchange.default import (
+    ExchangeCollect,
+    ExchangeReleaseAssignment,
+    ExchangeReleaseFeedback,
+    ExchangeSubmit,
+)
+
+__all__ = [
+    "STAFF_EXCHANGE",
+    "STUDENT_EXCHANGE",
+    "SafeCollect",
+    "SafeReleaseAssignment",
+    "SafeReleaseFeedback",
+    "PrivateSubmit",
+    "configure",
+]
+
+
+class SafeCollect(ExchangeCollect):
+    """nbgrader's collect, refusing any inbound entry a student could have forged."""
+
+
+class SafeReleaseAssignment(ExchangeReleaseAssignment):
+    """nbgrader's release, creating the exchange with safe modes and refusing unsafe ones."""
+
+
+class SafeReleaseFeedback(ExchangeReleaseFeedback):
+    """nbgrader's release of feedback, so that each page reaches only its own student."""
+
+
+class PrivateSubmit(ExchangeSubmit):
+    """nbgrader's submit, keeping the student's cache (and its secrets) private."""
+
+
+#: ``c.ExchangeFactory`` settings of a student's Jupyter: trait name -> dotted class path.
+STUDENT_EXCHANGE: dict[str, str] = {
+    "submit": "graspkit.exchange.PrivateSubmit",
+}
+
+#: ``c.ExchangeFactory`` settings of the course (staff's nbgrader and formgrader).
+STAFF_EXCHANGE: dict[str, str] = {
+    **STUDENT_EXCHANGE,
+    "collect": "graspkit.exchange.SafeCollect",
+    "release_assignment": "graspkit.exchange.SafeReleaseAssignment",
+    "release_feedback": "graspkit.exchange.SafeReleaseFeedback",
+}
+
+
+def configure(c, classes: dict[str, str]) -> None:
+    """Set ``c.ExchangeFactory`` of an nbgrader config ``c`` to ``classes``.
+
+    Examples
+    --------
+    >>> from traitlets.config import Config
+    >>> c = Config()
+    >>> configure(c, STUDENT_EXCHANGE)
+    >>> c.ExchangeFactory.submit
+    'graspkit.exchange.PrivateSubmit'
+    """
+    for trait, path in classes.items():
+        setattr(c.ExchangeFactory, trait, path)
