@@ -11,6 +11,8 @@ every hidden check both pass and fail.
 from __future__ import annotations
 
 import functools
+import shutil
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +23,7 @@ from gradertests.course.layout import REPO_ROOT, CellScore, Course, present_assi
 from gradertests.course.submissions import Submission, graded_test_cells, submit_class
 from gradertests.fixtures import class_of
 from gradertests.grading import grade
+from gradertests.tests.unix_users import unavailable, user_python
 
 ASSIGNMENTS = present_assignments()
 
@@ -75,3 +78,21 @@ def grading_root(tmp_path_factory) -> Path:
 def graded(request, grading_root) -> GradedClass:
     """The graded class of the test's ``assignment`` parameter."""
     return _graded(request.node.callspec.params["assignment"], grading_root)
+
+
+@pytest.fixture(scope="session")
+def kit_python() -> Path:
+    """A Python every unix user may run with the kit's packages (``unix_users.user_python``).
+
+    Made once per test worker, in a folder of the temporary folder open to all (pytest's
+    own are ``0700``); skips where real users cannot be made (``unix_users.unavailable``).
+    """
+    reason = unavailable()
+    if reason:
+        pytest.skip(reason)
+    root = Path(tempfile.mkdtemp(prefix="graspkit-python-"))
+    try:
+        root.chmod(0o755)
+        yield user_python(root)
+    finally:
+        shutil.rmtree(root, ignore_errors=True)

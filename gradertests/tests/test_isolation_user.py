@@ -7,11 +7,8 @@ import glob
 import json
 import os
 import secrets
-import shutil
 import subprocess
-import sys
 import sysconfig
-import tempfile
 from pathlib import Path
 
 import nbformat
@@ -26,6 +23,7 @@ from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, OUTLIVE_MARKER
 from gradertests.grading import RECORD
 from gradertests.tests.test_class_grading import _course_with
+from gradertests.tests.unix_users import SITE, home_of, run_as, unix_user
 
 #: The point attacks and the escapes, graded as an ordinary user (a small corpus: the
 #: whole hostile class is graded as root in test_class_grading.py).
@@ -43,67 +41,16 @@ AS_A_USER = (
 )
 
 
-def _wrapper(venv: Path, name: str) -> None:
-    """A console script of the kit's venv (nbgrader, alembic) for the user's interpreter."""
-    kit_script = Path(sys.executable).parent / name
-    lines = kit_script.read_text().splitlines()
-    (venv / "bin" / name).write_text("\n".join([f"#!{venv}/bin/python", *lines[1:]]) + "\n")
-    (venv / "bin" / name).chmod(0o755)
-
-
 @pytest.fixture(scope="module")
-def grader_user():
-    """A fresh unprivileged user, and a Python it may run with the kit's packages.
-
-    The kit's own interpreter (pyenv's, under /root, mode 0700) is closed to other
-    users, so the user gets a venv of the system's /usr/bin/python3.11 that adds the
-    kit's site-packages (same Python minor version, so the same compiled modules).
-    """
-    if os.geteuid() != 0:
-        pytest.skip("creating a user needs root")
-    python = Path(f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}")
-    missing = [t for t in ("useradd", "userdel", "runuser") if not shutil.which(t)]
-    if missing or not python.exists():
-        pytest.skip(f"this machine lacks {missing or python}")
-    name = f"gk{secrets.token_hex(4)}"
-    subprocess.run(["useradd", "--no-create-home", "--shell", "/bin/sh", name], check=True)
-    home = Path(tempfile.mkdtemp(prefix="graspkit-user-"))
-    try:
-        venv = home / "venv"
-        subprocess.run([str(python), "-m", "venv", "--without-pip", str(venv)], check=True)
-        site_dir = next((venv / "lib").glob("python3*/site-packages"))
-        kit_site = sysconfig.get_paths()["purelib"]
-        (site_dir / "graspkit-kit.pth").write_text(f"import site; site.addsitedir({kit_site!r})\n")
-        for script in ("nbgrader", "alembic"):
-            _wrapper(venv, script)
-        subprocess.run(["chown", "-R", f"{name}:{name}", str(home)], check=True)
-        home.chmod(0o755)
-        yield name, venv / "bin" / "python", home
-    finally:
-        subprocess.run(["userdel", name], check=False)
-        shutil.rmtree(home, ignore_errors=True)
+def grader_user(kit_python):
+    """A fresh unprivileged user, its home, and a Python it may run with the kit's packages."""
+    with unix_user() as name:
+        yield name, kit_python, home_of(name)
 
 
-def _as_user(user: str, python: Path, home: Path, *args: str) -> subprocess.CompletedProcess:
-    """Run ``python args`` as ``user``.
-
-    With Debian's Python 3.11.2 (the kit's venv was made with 3.11.7), soupsieve cannot
-    compile a selector nbconvert's HTML export uses, so the user runs grade with
-    ``--no-feedback``: the pages are made by the grading process from the graded
-    notebooks, with no student code, and are tested as root.
-    """
-    env = {
-        "PATH": f"{python.parent}:/usr/bin:/bin",
-        "HOME": str(home),
-        "PYTHONPATH": str(REPO_ROOT),
-        "MPLBACKEND": "Agg",
-        "LANG": "C.UTF-8",
-        "JUPYTER_PATH": str(Path(sys.prefix) / "share" / "jupyter"),  # nbconvert's templates
-    }
-    command = ["runuser", "-u", user, "--", "env", "-i", *(f"{k}={v}" for k, v in env.items())]
-    return subprocess.run(
-        [*command, str(python), *args], capture_output=True, text=True, timeout=1800
-    )
+def _as_user(user: str, python: Path, *args: str) -> subprocess.CompletedProcess:
+    """Run ``python args`` as ``user``."""
+    return run_as(user, [python, *args], env={"MPLBACKEND": "Agg"}, timeout=1800)
 
 
 @pytest.mark.xdist_group("isolation")
@@ -115,11 +62,10 @@ def test_the_hostile_corpus_earns_nothing_when_an_ordinary_user_grades(grader_us
     honest = [s for s in class_of(ASSIGNMENT, cells) if s.student == "alex_full"]
     course = _course_with(home / "course", ASSIGNMENT, attacks + honest)
     subprocess.run(["chown", "-R", f"{user}:{user}", str(course.root)], check=True)
-    kit_site = Path(sysconfig.get_paths()["purelib"])
+    sites = [Path(sysconfig.get_paths()["purelib"]), python.parents[1] / SITE]
     graded = _as_user(
         user,
         python,
-        home,
         *("-m", "gradertests.grading", "--course", str(course.root), "--jobs", "2"),
         *("--cell-timeout", "5", "--notebook-timeout", "120", "--memory-mb", "1024"),
         "--no-feedback",  # see _as_user
@@ -137,7 +83,7 @@ def test_the_hostile_corpus_earns_nothing_when_an_ordinary_user_grades(grader_us
         assert "user-namespace" in record["protections"], record["protections"]
     leftovers = [p for p in glob.glob("/proc/[0-9]*/cmdline") if OUTLIVE_MARKER in _read_quietly(p)]
     assert leftovers == [], "a background process outlived the run"
-    assert not list(kit_site.glob("graspkit_planted*")), "a .pth file was planted"
+    assert not [p for s in sites for p in s.glob("graspkit_planted*")], "a .pth file was planted"
     assert (course.root / "grades.csv").read_text().count("\n") == len(attacks) + 2
 
 
@@ -178,12 +124,12 @@ def _without_user_namespaces(user: str, python: Path, home: Path, args: list[str
             os.setgroups([])
             os.setresgid(gid, gid, gid)
             os.setresuid(uid, uid, uid)
+            os.chdir(home)  # the test's own folder may be closed to the user
             out = os.open(log, os.O_WRONLY | os.O_CREAT, 0o644)
             os.dup2(out, 2)
             os.dup2(out, 1)
             env = {"PATH": f"{python.parent}:/usr/bin:/bin", "HOME": str(home)}
-            env["JUPYTER_PATH"] = str(Path(sys.prefix) / "share" / "jupyter")
-            env |= {"PYTHONPATH": str(REPO_ROOT), "MPLBACKEND": "Agg"}
+            env |= {"LANG": "C.UTF-8", "MPLBACKEND": "Agg"}
             os.execve(str(python), [str(python), *args], env)
         finally:
             os._exit(101)
