@@ -14,16 +14,12 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from gradertests.course.layout import REPO_ROOT
-from gradertests.course.submissions import (
-    Submission,
-    graded_test_cells,
-)
+from gradertests.course.layout import REPO_ROOT, Course
+from gradertests.course.submissions import Submission, graded_test_cells, submit_class
 from gradertests.fixtures import class_of
 from gradertests.fixtures.hostile import ASSIGNMENT, HOSTILE, OUTLIVE_MARKER
 from gradertests.grading import RECORD
-from gradertests.tests.test_class_grading import _course_with
-from gradertests.tests.unix_users import SITE, home_of, run_as, unix_user
+from gradertests.tests.unix_users import SITE, home_of, run_as, unix_user, user_checkout
 
 #: The point attacks and the escapes, graded as an ordinary user (a small corpus: the
 #: whole hostile class is graded as root in test_class_grading.py).
@@ -48,8 +44,23 @@ def grader_user(kit_python):
         yield name, kit_python, home_of(name)
 
 
+def _course_for(user: str, python: Path, root: Path, submissions: list[Submission]) -> Course:
+    """A course of ``user`` made from the user's copy of the checkout (its solutions)."""
+    checkout = user_checkout(python)
+    course = Course.create(root, checkout / "solutions", checkout)
+    submit_class(course, ASSIGNMENT, {s.student: s for s in submissions})
+    subprocess.run(["chown", "-R", f"{user}:{user}", str(course.root)], check=True)
+    return course
+
+
 def _as_user(user: str, python: Path, *args: str) -> subprocess.CompletedProcess:
-    """Run ``python args`` as ``user``."""
+    """Run ``python args`` as ``user``.
+
+    With Debian's Python 3.11.2 running packages pinned for 3.11.7, soupsieve cannot
+    compile a selector nbconvert's HTML export uses, so the user runs grade with
+    ``--no-feedback``: the pages are made by the grading process from the graded
+    notebooks, with no student code, and are tested as root.
+    """
     return run_as(user, [python, *args], env={"MPLBACKEND": "Agg"}, timeout=1800)
 
 
@@ -60,8 +71,7 @@ def test_the_hostile_corpus_earns_nothing_when_an_ordinary_user_grades(grader_us
     solution = nbformat.read(REPO_ROOT / "solutions" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", 4)
     cells = graded_test_cells(solution)
     honest = [s for s in class_of(ASSIGNMENT, cells) if s.student == "alex_full"]
-    course = _course_with(home / "course", ASSIGNMENT, attacks + honest)
-    subprocess.run(["chown", "-R", f"{user}:{user}", str(course.root)], check=True)
+    course = _course_for(user, python, home / "course", attacks + honest)
     sites = [Path(sysconfig.get_paths()["purelib"]), python.parents[1] / SITE]
     graded = _as_user(
         user,
@@ -147,10 +157,8 @@ def _without_user_namespaces(user: str, python: Path, home: Path, args: list[str
 @pytest.mark.xdist_group("isolation")
 def test_make_grade_refuses_loudly_where_it_cannot_isolate(grader_user):
     user, python, home = grader_user
-    course = _course_with(
-        home / "refusing", ASSIGNMENT, [Submission("alex_full", "the full solution")]
-    )
-    subprocess.run(["chown", "-R", f"{user}:{user}", str(course.root)], check=True)
+    honest = [Submission("alex_full", "the full solution")]
+    course = _course_for(user, python, home / "refusing", honest)
     args = ["-m", "gradertests.grading", "--course", str(course.root), "--jobs", "1"]
     args.append("--no-feedback")  # see _as_user
     status, said = _without_user_namespaces(user, python, home, args)

@@ -41,6 +41,7 @@ __all__ = [
     "system_python",
     "unavailable",
     "unix_user",
+    "user_checkout",
     "user_python",
 ]
 
@@ -473,3 +474,35 @@ def user_python(root: Path, checkout: Path = REPO_ROOT, kit: Path | None = None)
     (root / "checkout").mkdir()
     _copy_checkout(Path(checkout), root / "checkout")
     return venv / "bin" / "python"
+
+
+def user_checkout(python: Path) -> Path:
+    """The copy of the checkout that goes with an interpreter of :func:`user_python`.
+
+    What a course for the user is made from (``Course.create(root, checkout /
+    "solutions", checkout)``): a course made from the real checkout links its
+    ``solutions/`` there, maybe out of the user's reach.
+
+    Parameters
+    ----------
+    python : Path
+        What :func:`user_python` returned.
+
+    Returns
+    -------
+    Path
+        ``root/checkout``.
+
+    Examples
+    --------
+    >>> user_checkout(Path("/tmp/kit/venv/bin/python"))
+    PosixPath('/tmp/kit/checkout')
+    >>> user_checkout(Path("/usr/bin/python3"))
+    Traceback (most recent call last):
+    ...
+    ValueError: python must be ROOT/venv/bin/python from user_python, got /usr/bin/python3
+    """
+    python = Path(python)
+    if python.parts[-3:] != ("venv", "bin", "python"):
+        raise ValueError(f"python must be ROOT/venv/bin/python from user_python, got {python}")
+    return python.parents[2] / "checkout"
