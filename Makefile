@@ -6,6 +6,14 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 LOCK := constraints.txt
+# The oldest Python the kit supports (pyproject.toml: >=3.11; Debian 12's is 3.11.2):
+# make lock resolves for it, so the pins install there and on every newer Python.
+LOCK_PYTHON_VERSION ?= 3.11.2
+# The interpreter PYTHON is, as a venv's pyvenv.cfg records it: a .venv made by another one
+# (another path or version) is made anew.
+PYTHON_IS := $(shell $(PYTHON) -c 'import os, sys; print("version =", sys.version.split()[0]); \
+	print("executable =", os.path.realpath(sys._base_executable))' 2>/dev/null)
+VENV_IS := $(shell grep -E '^(version|executable) = ' $(VENV)/pyvenv.cfg 2>/dev/null)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 COURSE ?= $(CURDIR)
 # make lab: the students' folder (fetched assignments land here); LAB_DIR=solutions for staff.
@@ -17,7 +25,7 @@ ID ?=
 # nbgrader's gradebook runs `alembic`, so the venv's bin goes first on PATH.
 NBGRADER := PATH="$(CURDIR)/$(VENV)/bin:$$PATH" PYTHONPATH=$(CURDIR) $(VENV)/bin/nbgrader
 
-.PHONY: help venv lock release demo test lint lab lectures grade gradescope bench clean \
+.PHONY: help venv new-python lock release demo test lint lab lectures grade gradescope bench clean \
 	publish collect release-feedback need-id
 
 help:
@@ -32,26 +40,32 @@ help:
 	@echo "make lectures run the solved walkthroughs into a static site, build/lectures/"
 	@echo "make gradescope  dist/gradescope/autograder.zip for Gradescope (GRADESCOPE_ARGS='--assignment ID')"
 	@echo "make bench    benchmarks: class grading against plain nbgrader, rejudging, notebook and import times"
-	@echo "make lock     refresh constraints.txt: the newest versions that install together"
+	@echo "make lock     refresh constraints.txt: the newest versions that install together on Python $(LOCK_PYTHON_VERSION)"
 
-$(STAMP): pyproject.toml $(LOCK) unneeded.txt
-	$(PYTHON) -m venv $(VENV)
+$(STAMP): pyproject.toml $(LOCK) unneeded.txt $(if $(filter-out $(VENV_IS),$(PYTHON_IS)),new-python)
+	$(PYTHON) -m venv $(if $(filter new-python,$^),--clear) $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet --constraint $(LOCK) -e '.[dev]'
 	$(PY) -m pip uninstall --quiet --yes -r unneeded.txt
 	touch $@
 
+new-python:
+	@echo "$(VENV) was made by another Python than $(PYTHON) ($(PYTHON_IS)): making it anew"
+
 venv: $(STAMP)
 
-# A fresh venv with the newest releases that satisfy pyproject.toml, frozen.
+# The newest releases that satisfy pyproject.toml on Python $(LOCK_PYTHON_VERSION), resolved by uv
+# (installed in a scratch venv) whatever Python runs it.
 lock:
 	rm -rf build/lock-venv
 	$(PYTHON) -m venv build/lock-venv
-	build/lock-venv/bin/python -m pip install --quiet --upgrade pip
-	build/lock-venv/bin/python -m pip install --quiet -e '.[dev]'
+	build/lock-venv/bin/python -m pip install --quiet uv
 	{ echo "# The pinned versions every install of the kit uses (make, CI, Gradescope)."; \
-	  echo "# Refresh with 'make lock' after changing the dependencies in pyproject.toml."; \
-	  build/lock-venv/bin/python -m pip freeze --exclude-editable; } > $(LOCK)
+	  echo "# Refresh with 'make lock' after changing the dependencies in pyproject.toml;"; \
+	  echo "# resolved for Python $(LOCK_PYTHON_VERSION), the oldest the kit supports."; \
+	  build/lock-venv/bin/uv pip compile --quiet pyproject.toml --extra dev \
+	    --python-version $(LOCK_PYTHON_VERSION) --no-header --no-annotate; } > $(LOCK).new
+	mv $(LOCK).new $(LOCK)
 	rm -rf build/lock-venv
 	@echo "wrote $(LOCK); the next make command reinstalls .venv from it"
 
