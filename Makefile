@@ -50,7 +50,7 @@ $(STAMP): pyproject.toml $(LOCK) unneeded.txt $(if $(filter-out $(VENV_IS),$(PYT
 	touch $@
 
 new-python:
-	@echo "$(VENV) was made by another Python than $(PYTHON) ($(PYTHON_IS)): making it anew"
+	@$(if $(VENV_IS),echo "$(VENV) was made by another Python than $(PYTHON) ($(PYTHON_IS)): making it anew",:)
 
 venv: $(STAMP)
 
