@@ -54,13 +54,7 @@ def _course_for(user: str, python: Path, root: Path, submissions: list[Submissio
 
 
 def _as_user(user: str, python: Path, *args: str) -> subprocess.CompletedProcess:
-    """Run ``python args`` as ``user``.
-
-    With Debian's Python 3.11.2 running packages pinned for 3.11.7, soupsieve cannot
-    compile a selector nbconvert's HTML export uses, so the user runs grade with
-    ``--no-feedback``: the pages are made by the grading process from the graded
-    notebooks, with no student code, and are tested as root.
-    """
+    """Run ``python args`` as ``user``."""
     return run_as(user, [python, *args], env={"MPLBACKEND": "Agg"}, timeout=1800)
 
 
@@ -78,7 +72,6 @@ def test_the_hostile_corpus_earns_nothing_when_an_ordinary_user_grades(grader_us
         python,
         *("-m", "gradertests.grading", "--course", str(course.root), "--jobs", "2"),
         *("--cell-timeout", "5", "--notebook-timeout", "120", "--memory-mb", "1024"),
-        "--no-feedback",  # see _as_user
     )
     assert graded.returncode == 0, graded.stderr[-3000:]
     assert "user-namespace" in graded.stderr and "allow-list-view" in graded.stderr
@@ -95,6 +88,8 @@ def test_the_hostile_corpus_earns_nothing_when_an_ordinary_user_grades(grader_us
     assert leftovers == [], "a background process outlived the run"
     assert not [p for s in sites for p in s.glob("graspkit_planted*")], "a .pth file was planted"
     assert (course.root / "grades.csv").read_text().count("\n") == len(attacks) + 2
+    for student in scores:  # the pages are made by the user's run too, on Debian's Python
+        assert course.path("feedback", ASSIGNMENT, student).stat().st_uid == home.stat().st_uid
 
 
 def _read_quietly(path: str) -> str:
@@ -160,7 +155,7 @@ def test_make_grade_refuses_loudly_where_it_cannot_isolate(grader_user):
     honest = [Submission("alex_full", "the full solution")]
     course = _course_for(user, python, home / "refusing", honest)
     args = ["-m", "gradertests.grading", "--course", str(course.root), "--jobs", "1"]
-    args.append("--no-feedback")  # see _as_user
+    args.append("--no-feedback")  # what is refused or allowed is the grading
     status, said = _without_user_namespaces(user, python, home, args)
     assert status == 2, said[-3000:]
     assert "CANNOT ISOLATE" in said and "--allow-unisolated" in said
