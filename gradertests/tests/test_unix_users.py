@@ -6,6 +6,8 @@ from __future__ import annotations
 import grp
 import os
 import pwd
+import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -137,3 +139,24 @@ def test_user_python_runs_the_kit_for_a_user_without_reaching_the_checkout(kit_p
         assert planted.returncode != 0  # root's files, not the user's
         assert (root / "checkout" / "gradertests" / "__init__.py").stat().st_uid == 0
         assert os.access(root / "checkout" / ".git", os.F_OK)
+
+
+@needs_users
+def test_user_python_opens_a_checkout_made_with_a_strict_umask(tmp_path):
+    checkout = tmp_path / "checkout"  # not a git work tree: its folders are copied
+    (checkout / "gradertests" / "secretive").mkdir(parents=True, mode=0o700)
+    key = checkout / "gradertests" / "secretive" / "module.py"
+    key.write_text("ANSWER = 42\n")
+    key.chmod(0o600)
+    root = Path(tempfile.mkdtemp(prefix="graspkit-python-"))
+    try:
+        root.chmod(0o755)
+        python = user_python(root, checkout=checkout)
+        with unix_user() as name:
+            read = run_as(
+                name, [python, "-c", "import gradertests.secretive.module as m; print(m.ANSWER)"]
+            )
+            assert (read.returncode, read.stdout) == (0, "42\n"), read.stderr
+        assert stat.S_IMODE(key.stat().st_mode) == 0o600  # the original is left as it was
+    finally:
+        shutil.rmtree(root, ignore_errors=True)

@@ -363,6 +363,23 @@ def _link_tree(source: Path, target: Path) -> None:
     subprocess.run(["cp", "-al" if same else "-a", str(source), str(target)], check=True)
 
 
+def _open_to_all(root: Path) -> None:
+    """Let every user read what lies under ``root`` (made with a strict umask, say).
+
+    Its folders are new ones and are opened; a linked file others may not read is
+    replaced by a readable copy, so the original keeps its mode.
+    """
+    for folder, _, files in os.walk(root):
+        os.chmod(folder, stat.S_IMODE(os.lstat(folder).st_mode) | 0o555)
+        for name in files:
+            path = Path(folder, name)
+            mode = path.lstat().st_mode
+            if stat.S_ISREG(mode) and not mode & stat.S_IROTH:
+                shutil.copy2(path, path.with_name(f".{name}.readable"))
+                path.with_name(f".{name}.readable").replace(path)
+                path.chmod(stat.S_IMODE(mode) | 0o444 | (0o111 if mode & stat.S_IXUSR else 0))
+
+
 def _checkout_files(checkout: Path) -> list[str]:
     listed = subprocess.run(
         ["git", "-C", str(checkout), "ls-files", "-z", "--cached", "--others"]
@@ -420,7 +437,8 @@ def user_python(root: Path, checkout: Path = REPO_ROOT, kit: Path | None = None)
     in place of the kit's editable install. So the user needs neither the checkout nor
     the kit venv, which may sit in folders closed to it. Hard links need ``root`` on
     the same file system; elsewhere the files are copied (slower). The links share the
-    files' owner and mode: root's, so the user cannot change them.
+    files' owner and mode (root's, so the user cannot change them); a file others may
+    not read (a checkout made with umask 077) is copied instead and opened to all.
 
     Parameters
     ----------
@@ -473,6 +491,7 @@ def user_python(root: Path, checkout: Path = REPO_ROOT, kit: Path | None = None)
     (site / "graspkit-checkout.pth").write_text(f"{root / 'checkout'}\n{root / 'checkout/lib'}\n")
     (root / "checkout").mkdir()
     _copy_checkout(Path(checkout), root / "checkout")
+    _open_to_all(root)
     return venv / "bin" / "python"
 
 
