@@ -119,6 +119,7 @@ print(json.dumps({
 
 
 @needs_users
+@pytest.mark.xdist_group("isolation")  # the worker that builds kit_python for the isolation tests
 def test_user_python_runs_the_kit_for_a_user_without_reaching_the_checkout(kit_python):
     import json
 
