@@ -49,7 +49,7 @@ __all__ = [
 PREFIX = re.compile(r"[a-z][a-z0-9]{0,15}")
 #: The folders of a checkout a user's copy holds, when it is not a git work tree.
 CHECKOUT_PARTS = ("gradertests", "lib", "solutions", "notebooks", "docs")
-#: Where every file of the copy of a checkout comes from when ``git`` cannot say.
+#: The top-level files of a checkout a user's copy holds, when it is not a git work tree.
 CHECKOUT_FILES = ("nbgrader_config.py", "pyproject.toml", "Makefile", "constraints.txt")
 #: A venv's site-packages folder, relative to the venv (same version as the kit's).
 SITE = Path("lib", f"python{sys.version_info.major}.{sys.version_info.minor}", "site-packages")
