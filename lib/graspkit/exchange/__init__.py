@@ -2,11 +2,19 @@
 
 nbgrader moves assignments, submissions and feedback through a shared folder (the
 exchange) with the classes of :mod:`nbgrader.exchange.default`; nbgrader picks them
-through ``c.ExchangeFactory``. This module holds the kit's subclasses of those, for
+through ``c.ExchangeFactory``. This package holds the kit's subclasses of those, for
 both sides of a course:
 
 - students (the student environment, ``make lab``): :data:`STUDENT_EXCHANGE`;
 - staff (``nbgrader_config.py`` of the course, the formgrader): :data:`STAFF_EXCHANGE`.
+
+One module per step: :mod:`~graspkit.exchange.submit` (:class:`PrivateSubmit`, the
+student's), :mod:`~graspkit.exchange.release` (:class:`SafeReleaseAssignment`),
+:mod:`~graspkit.exchange.collect` (:class:`SafeCollect`) and
+:mod:`~graspkit.exchange.feedback` (:class:`SafeReleaseFeedback`), staff's; each says
+what it refuses. :mod:`~graspkit.exchange.folders` holds the folders' modes,
+:mod:`~graspkit.exchange.entry` the copy that follows no link,
+:mod:`~graspkit.exchange.submission` what nbgrader's submit writes.
 
 It holds no answer and nothing of the course: it lives in the student library so that
 a student's Jupyter (which has no ``gradertests``) submits and fetches with it.
@@ -21,12 +29,10 @@ True
 
 from __future__ import annotations
 
-from nbgrader.exchange.default import (
-    ExchangeCollect,
-    ExchangeReleaseAssignment,
-    ExchangeReleaseFeedback,
-    ExchangeSubmit,
-)
+from .collect import SafeCollect
+from .feedback import SafeReleaseFeedback
+from .release import SafeReleaseAssignment
+from .submit import PrivateSubmit
 
 __all__ = [
     "STAFF_EXCHANGE",
@@ -37,22 +43,6 @@ __all__ = [
     "PrivateSubmit",
     "configure",
 ]
-
-
-class SafeCollect(ExchangeCollect):
-    """nbgrader's collect, refusing any inbound entry a student could have forged."""
-
-
-class SafeReleaseAssignment(ExchangeReleaseAssignment):
-    """nbgrader's release, creating the exchange with safe modes and refusing unsafe ones."""
-
-
-class SafeReleaseFeedback(ExchangeReleaseFeedback):
-    """nbgrader's release of feedback, so that each page reaches only its own student."""
-
-
-class PrivateSubmit(ExchangeSubmit):
-    """nbgrader's submit, keeping the student's cache (and its secrets) private."""
 
 
 #: ``c.ExchangeFactory`` settings of a student's Jupyter: trait name -> dotted class path.
