@@ -5,10 +5,10 @@ feedback page), in ``nbgrader_cache`` under ``~/.local/share/jupyter``: created 
 default mode, readable by every user under a ``0755`` home. :class:`PrivateSubmit` makes
 the cache folder ``0700`` before anything is written in it (and fixes one that is looser),
 and the inbound entry closed to classmates: nbgrader makes it ``0777`` (files ``0644``);
-here, when the inbound folder gave the entry a group that is not one of the student's
-(nbgrader's setgid ``inbound``: the course's group), folders ``0750`` and files ``0640``,
-so staff read it through that group and no classmate can; otherwise ``0755``/``0644``
-(staff read it as others), never writable by anyone else.
+here, each folder and file whose group is not one of the student's (the course's group,
+from nbgrader's setgid ``inbound``) gets ``0750``/``0640``, so staff read it through that
+group; the others ``0755``/``0644`` (staff read them as others), never writable by anyone
+else. The entry itself has the course's group, so no classmate reaches inside it.
 """
 
 from __future__ import annotations
@@ -68,9 +68,15 @@ class PrivateSubmit(ExchangeSubmit):
     """nbgrader's submit, keeping the student's cache (and its secrets) private."""
 
     def copy_files(self):
-        """Nbgrader's submit, into a private cache, leaving an entry closed to classmates."""
+        """Submit as nbgrader does, into a private cache, leaving an entry closed to classmates."""
         private_folder(Path(self.cache), self.log)
         super().copy_files()
+        own = {*os.getgroups(), os.getegid()}
         entry = os.path.join(self.inbound_path, self.assignment_filename)
-        folder_mode, file_mode = entry_modes(os.stat(entry).st_gid, {*os.getgroups(), os.getegid()})
-        self.set_perms(entry, fileperms=file_mode, dirperms=folder_mode)
+        # Each by its own group: copytree's copystat drops the setgid bit of the entry,
+        # so what nbgrader writes after the copy has the student's group, not the course's.
+        for folder, _, files in os.walk(entry, topdown=False):
+            for name in files:
+                path = os.path.join(folder, name)
+                os.chmod(path, entry_modes(os.lstat(path).st_gid, own)[1])
+            os.chmod(folder, entry_modes(os.lstat(folder).st_gid, own)[0])
