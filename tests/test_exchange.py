@@ -240,16 +240,32 @@ def test_collect_takes_an_honest_submission_with_staff_only_modes(released):
     assert modes == {0o700, 0o600}
 
 
+@as_root
+def test_collect_gives_copies_to_a_staff_group_and_refuses_an_unknown_one(released):
+    _submit(released, "my answer")
+    with pytest.raises(ExchangeError, match=r"SafeCollect.staff_group: no unix group named"):
+        _collect(released, staff_group="gk-no-such-group")
+    assert not (released / "submitted" / ME / ID).exists()
+    _collect(released, staff_group="daemon")
+    folder = released / "submitted" / ME / ID
+    parts = [folder.parent, folder, *folder.rglob("*")]
+    assert {(stat.S_IMODE(p.stat().st_mode), p.group()) for p in parts} == {
+        (0o750, "daemon"),
+        (0o640, "daemon"),
+    }
+
+
 def test_collect_refuses_a_link_to_the_key_and_keeps_the_earlier_submission(released):
     honest = _submit(released, "my answer")
     _collect(released)
     link = f"/proc/self/cwd/solutions/{ID}/{ID}.ipynb"
-    _forge(honest, ME, **{f"{ID}.ipynb": lambda path: path.symlink_to(link)})
+    linked = _forge(honest, ME, **{f"{ID}.ipynb": lambda path: path.symlink_to(link)})
+    shutil.rmtree(honest)  # she may delete her own entry: only the linked one is left
     with pytest.raises(ExchangeError, match=rf"{ID}.ipynb is a symbolic link"):
         _collect(released)
     assert KEY not in _collected(released) and "my answer" in _collected(released)
     # a newer entry without the link is collected (the linked one is older: not read)
-    _forge(honest, ME, later=2.0, **{f"{ID}.ipynb": _notebook("my second answer")})
+    _forge(linked, ME, later=2.0, **{f"{ID}.ipynb": _notebook("my second answer")})
     assert _collect(released).refused == []
     assert "my second answer" in _collected(released)
 
@@ -447,6 +463,21 @@ def test_feedback_refuses_an_ill_formed_secret(released):
     )
     _run(SafeReleaseFeedback, released)
     assert _page_of(released, ME).read_text() == "<p>mine</p>"
+
+
+def test_feedback_refuses_a_page_name_another_page_has(released):
+    _submit(released, "my answer")
+    _collect(released)
+    _feedback(released, ME, "mine")
+    _run(SafeReleaseFeedback, released)
+    other = released / "feedback" / ME / "ps2"  # another assignment, same notebook name
+    shutil.copytree(released / "feedback" / ME / ID, other)
+    with pytest.raises(
+        ExchangeError, match=re.escape(f"name is also that of ('{ME}', 'ps2', 'ps1')")
+    ):
+        _run(SafeReleaseFeedback, released)
+    shutil.rmtree(other)
+    _run(SafeReleaseFeedback, released)
 
 
 def test_the_logger_is_quiet_about_nothing_refused(released, caplog):
