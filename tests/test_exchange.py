@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import getpass
+import grp
 import hashlib
 import json
 import logging
@@ -73,7 +74,7 @@ def _run(cls, course: Path, **traits):
         source_directory="solutions",
         release_directory="notebooks",
     )
-    for name in ("max_file_size", "max_dir_size"):
+    for name in ("max_file_size", "max_dir_size", "groupshared"):
         if name in traits:
             setattr(coursedir, name, traits.pop(name))
     exchange = cls(
@@ -194,6 +195,19 @@ def test_release_refuses_a_course_folder_others_may_write(course):
     with pytest.raises(ExchangeError, match=r"graspkit \(mode 1777.*written by others.*chmod 755"):
         _run(SafeReleaseAssignment, course)
     assert not (_root(course) / "graspkit" / "outbound").exists()
+
+
+@as_root
+def test_release_trusts_the_course_group_to_write_only_when_groupshared(course, monkeypatch):
+    (_root(course) / "graspkit").mkdir(parents=True)
+    _root(course).chmod(0o1777)
+    os.chown(_root(course) / "graspkit", -1, grp.getgrnam("daemon").gr_gid)
+    (_root(course) / "graspkit").chmod(0o2775)
+    monkeypatch.setattr(os, "getgroups", lambda: [0, grp.getgrnam("daemon").gr_gid])
+    with pytest.raises(ExchangeError, match=r"graspkit \(mode 2775.*may be written by others"):
+        _run(SafeReleaseAssignment, course)
+    _run(SafeReleaseAssignment, course, groupshared=True)  # staff's group: members are staff
+    assert (_root(course) / "graspkit" / "outbound" / ID).is_dir()
 
 
 @as_root

@@ -44,6 +44,7 @@ from traitlets import Bool, Float, Integer, Unicode
 
 from .entry import Limits, copy_entry, student_uid
 from .folders import COURSE_MODE, INBOUND_MODE, UnsafeFolder, check_folder
+from .release import course_groups
 from .submission import EntryName, Refused, check_secret, entry_name
 
 __all__ = ["SafeCollect"]
@@ -94,8 +95,9 @@ class SafeCollect(ExchangeCollect):
         if not os.path.isdir(self.inbound_path):
             self.fail(f"Course not found: {self.inbound_path}")
         try:
-            check_folder(Path(self.course_path), COURSE_MODE, shared=False)
-            check_folder(Path(self.inbound_path), INBOUND_MODE, shared=True)
+            groups = course_groups(self.coursedir.groupshared)
+            check_folder(Path(self.course_path), COURSE_MODE, shared=False, groups=groups)
+            check_folder(Path(self.inbound_path), INBOUND_MODE, shared=True, groups=groups)
         except UnsafeFolder as unsafe:
             self.fail(f"not collecting from an unsafe exchange: {unsafe}")
         self.refused: list[tuple[str, str]] = []

@@ -34,7 +34,7 @@ from nbgrader.exchange.default import ExchangeReleaseFeedback
 from nbgrader.utils import notebook_hash
 
 from .folders import FEEDBACK_MODE, ensure_folder
-from .release import ensure_course
+from .release import course_groups, ensure_course
 from .submission import Refused, check_secret
 
 __all__ = ["SafeReleaseFeedback"]
@@ -84,7 +84,13 @@ class SafeReleaseFeedback(ExchangeReleaseFeedback):
         self.outbound_feedback_path = os.path.join(self.course_path, "feedback")
         self.dest_path = self.outbound_feedback_path
         group = 0o2060 if self.coursedir.groupshared else 0
-        ensure_folder(Path(self.dest_path), FEEDBACK_MODE | group, shared=False, log=self.log)
+        ensure_folder(
+            Path(self.dest_path),
+            FEEDBACK_MODE | group,
+            shared=False,
+            log=self.log,
+            groups=course_groups(self.coursedir.groupshared),
+        )
 
     def _pages(self, assignment: str) -> list[Page]:
         """The feedback pages of ``assignment`` ("*": every assignment) in the course."""

@@ -78,7 +78,9 @@ def _trusted_owner(uid: int) -> bool:
     return uid in (0, os.geteuid())
 
 
-def unsafe_reason(status: os.stat_result, *, shared: bool) -> str | None:
+def unsafe_reason(
+    status: os.stat_result, *, shared: bool, groups: frozenset[int] = frozenset()
+) -> str | None:
     """Why a folder with this ``lstat`` is unsafe, or None when it is safe.
 
     Parameters
@@ -88,6 +90,9 @@ def unsafe_reason(status: os.stat_result, *, shared: bool) -> str | None:
     shared : bool
         True for the folders others must write (the root, ``inbound``): writable by
         others is safe with the sticky bit. False for folders only staff may write.
+    groups : frozenset of int
+        More groups trusted to write (the course's group under nbgrader's
+        ``groupshared``), besides root's and the caller's own primary group.
 
     Returns
     -------
@@ -115,7 +120,7 @@ def unsafe_reason(status: os.stat_result, *, shared: bool) -> str | None:
         return "is not a folder"
     if not _trusted_owner(status.st_uid):
         return f"is owned by {user_name(status.st_uid)}, not by {user_name(os.geteuid())} or root"
-    group_writes = mode & stat.S_IWGRP and status.st_gid not in (0, os.getegid())
+    group_writes = mode & stat.S_IWGRP and status.st_gid not in {0, os.getegid(), *groups}
     if mode & stat.S_IWOTH or group_writes:
         if not shared:
             return "may be written by others"
@@ -133,7 +138,14 @@ def _consequence_and_fix(path: Path, reason: str, mode: int) -> tuple[str, str]:
     return "anyone can rename or replace what is in it", f"chmod {mode:o} {path}"
 
 
-def check_folder(path: Path, mode: int, *, shared: bool, fix: str | None = None) -> os.stat_result:
+def check_folder(
+    path: Path,
+    mode: int,
+    *,
+    shared: bool,
+    fix: str | None = None,
+    groups: frozenset[int] = frozenset(),
+) -> os.stat_result:
     """Raise :class:`UnsafeFolder` when the existing folder ``path`` is unsafe.
 
     Parameters
@@ -146,6 +158,8 @@ def check_folder(path: Path, mode: int, *, shared: bool, fix: str | None = None)
         See :func:`unsafe_reason`.
     fix : str, optional
         The fix to name, instead of ``chmod MODE PATH`` (or a removal).
+    groups : frozenset of int
+        See :func:`unsafe_reason`.
 
     Returns
     -------
@@ -167,7 +181,7 @@ def check_folder(path: Path, mode: int, *, shared: bool, fix: str | None = None)
     >>> os.rmdir(folder)
     """  # noqa: E501
     status = os.lstat(path)
-    reason = unsafe_reason(status, shared=shared)
+    reason = unsafe_reason(status, shared=shared, groups=groups)
     if reason is not None:
         consequence, kit_fix = _consequence_and_fix(path, reason, mode)
         raise UnsafeFolder(
@@ -209,12 +223,15 @@ def check_root_path(root: Path) -> None:
         check_folder(folder, 0o755, shared=True, fix=f"chmod go-w {folder} (or chmod +t {folder})")
 
 
-def ensure_folder(path: Path, mode: int, *, shared: bool, log) -> None:
+def ensure_folder(
+    path: Path, mode: int, *, shared: bool, log, groups: frozenset[int] = frozenset()
+) -> None:
     """Create the folder ``path`` with ``mode``, or check it and give it ``mode``.
 
     A missing folder is created with ``mode`` (never looser, even for a moment). An
     existing one is refused when unsafe (:func:`check_folder`); when it is safe and its
     mode differs, it gets ``mode`` if the caller owns it, and ``log`` warns either way.
+    ``groups``: see :func:`unsafe_reason`.
 
     Examples
     --------
@@ -233,7 +250,7 @@ def ensure_folder(path: Path, mode: int, *, shared: bool, log) -> None:
     try:
         os.mkdir(path, 0o700)
     except FileExistsError:
-        status = check_folder(path, mode, shared=shared)
+        status = check_folder(path, mode, shared=shared, groups=groups)
         have = stat.S_IMODE(status.st_mode)
         if have == mode:
             return

@@ -33,7 +33,20 @@ from .folders import (
     ensure_folder,
 )
 
-__all__ = ["SafeReleaseAssignment", "ensure_course"]
+__all__ = ["SafeReleaseAssignment", "course_groups", "ensure_course"]
+
+
+def course_groups(groupshared: bool) -> frozenset[int]:
+    """The groups trusted to write the course's folders: the caller's, under ``groupshared``.
+
+    Examples
+    --------
+    >>> course_groups(False)
+    frozenset()
+    >>> os.getegid() in course_groups(True) or not os.getgroups()
+    True
+    """
+    return frozenset(os.getgroups()) if groupshared else frozenset()
 
 
 def ensure_course(exchange, *, groupshared: bool) -> None:
@@ -44,6 +57,7 @@ def ensure_course(exchange, *, groupshared: bool) -> None:
     """
     root = Path(os.path.abspath(exchange.root))
     group = 0o2020 if groupshared else 0
+    mine = course_groups(groupshared)
     try:
         check_root_path(root)
         if not os.path.lexists(root):
@@ -52,10 +66,12 @@ def ensure_course(exchange, *, groupshared: bool) -> None:
             check_root_path(root)
         ensure_folder(root, ROOT_MODE, shared=True, log=exchange.log)
         course = root / exchange.coursedir.course_id
-        ensure_folder(course, COURSE_MODE | group, shared=False, log=exchange.log)
-        ensure_folder(course / "outbound", OUTBOUND_MODE | group, shared=False, log=exchange.log)
-        inbound = INBOUND_MODE | (stat.S_IRGRP if groupshared else 0)
-        ensure_folder(course / "inbound", inbound, shared=True, log=exchange.log)
+        for name, mode, shared in (
+            ("", COURSE_MODE | group, False),
+            ("outbound", OUTBOUND_MODE | group, False),
+            ("inbound", INBOUND_MODE | (stat.S_IRGRP if groupshared else 0), True),
+        ):
+            ensure_folder(course / name, mode, shared=shared, log=exchange.log, groups=mine)
     except UnsafeFolder as unsafe:
         exchange.fail(f"the exchange is unsafe, nothing was released: {unsafe}")
     except PermissionError as error:
