@@ -31,6 +31,7 @@ from nbgrader.coursedir import CourseDirectory
 from nbgrader.exchange import ExchangeError
 
 from graspkit.exchange import (
+    PrivateList,
     PrivateSubmit,
     SafeCollect,
     SafeReleaseAssignment,
@@ -240,6 +241,16 @@ def test_submit_keeps_the_cache_private_and_the_entry_closed_to_others(released)
     assert (entry / "submission_secret.txt").read_text() == next(
         cache.rglob("submission_secret.txt")
     ).read_text()
+
+
+def test_the_assignment_list_closes_a_cache_left_open_and_makes_none(released):
+    cache = released.parent / "cache"
+    _run(PrivateList, released, cache=str(cache))
+    assert not cache.exists()
+    cache.mkdir(mode=0o755)
+    cache.chmod(0o755)
+    _run(PrivateList, released, cache=str(cache))
+    assert stat.S_IMODE(cache.stat().st_mode) == 0o700
 
 
 # --- collect --------------------------------------------------------------------------

@@ -8,11 +8,11 @@ both sides of a course:
 - students (the student environment, ``make lab``): :data:`STUDENT_EXCHANGE`;
 - staff (``nbgrader_config.py`` of the course, the formgrader): :data:`STAFF_EXCHANGE`.
 
-One module per step: :mod:`~graspkit.exchange.submit` (:class:`PrivateSubmit`, the
-student's), :mod:`~graspkit.exchange.release` (:class:`SafeReleaseAssignment`),
-:mod:`~graspkit.exchange.collect` (:class:`SafeCollect`) and
-:mod:`~graspkit.exchange.feedback` (:class:`SafeReleaseFeedback`), staff's; each says
-what it refuses. :mod:`~graspkit.exchange.folders` holds the folders' modes,
+One module per step: :mod:`~graspkit.exchange.submit` (:class:`PrivateSubmit` and
+:class:`PrivateList`, the student's), :mod:`~graspkit.exchange.release`
+(:class:`SafeReleaseAssignment`), :mod:`~graspkit.exchange.collect` (:class:`SafeCollect`)
+and :mod:`~graspkit.exchange.feedback` (:class:`SafeReleaseFeedback`), staff's; each
+says what it refuses. :mod:`~graspkit.exchange.folders` holds the folders' modes,
 :mod:`~graspkit.exchange.entry` the copy that follows no link,
 :mod:`~graspkit.exchange.submission` what nbgrader's submit writes.
 
@@ -32,7 +32,7 @@ from __future__ import annotations
 from .collect import SafeCollect
 from .feedback import SafeReleaseFeedback
 from .release import SafeReleaseAssignment
-from .submit import PrivateSubmit
+from .submit import PrivateList, PrivateSubmit
 
 __all__ = [
     "STAFF_EXCHANGE",
@@ -40,6 +40,7 @@ __all__ = [
     "SafeCollect",
     "SafeReleaseAssignment",
     "SafeReleaseFeedback",
+    "PrivateList",
     "PrivateSubmit",
     "configure",
 ]
@@ -48,6 +49,7 @@ __all__ = [
 #: ``c.ExchangeFactory`` settings of a student's Jupyter: trait name -> dotted class path.
 STUDENT_EXCHANGE: dict[str, str] = {
     "submit": "graspkit.exchange.PrivateSubmit",
+    "list": "graspkit.exchange.PrivateList",
 }
 
 #: ``c.ExchangeFactory`` settings of the course (staff's nbgrader and formgrader).

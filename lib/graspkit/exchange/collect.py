@@ -118,13 +118,14 @@ class SafeCollect(ExchangeCollect):
             parts = name.split("+")
             if name.startswith(".") or parts[1:2] != [self.coursedir.assignment_id]:
                 continue
+            if not fnmatch(parts[0], wanted):
+                continue
             try:
                 entry = entry_name(name)
             except Refused as refused:
                 self._refuse(name, refused)
                 continue
-            if fnmatch(entry.student, wanted):
-                entries.setdefault(entry.student, []).append(entry)
+            entries.setdefault(entry.student, []).append(entry)
         return entries
 
     def _in_turn(self, entries: list[EntryName]) -> list[EntryName]:

@@ -17,9 +17,9 @@ import os
 import stat
 from pathlib import Path
 
-from nbgrader.exchange.default import ExchangeSubmit
+from nbgrader.exchange.default import ExchangeList, ExchangeSubmit
 
-__all__ = ["PrivateSubmit", "private_folder"]
+__all__ = ["PrivateList", "PrivateSubmit", "private_folder"]
 
 CACHE_MODE = 0o700
 
@@ -80,3 +80,18 @@ class PrivateSubmit(ExchangeSubmit):
                 path = os.path.join(folder, name)
                 os.chmod(path, entry_modes(os.lstat(path).st_gid, own)[1])
             os.chmod(folder, entry_modes(os.lstat(folder).st_gid, own)[0])
+
+
+class PrivateList(ExchangeList):
+    """nbgrader's list (the Assignment List calls it), closing a cache left open before.
+
+    A cache that an earlier nbgrader's submit made readable by all is made ``0700`` the
+    next time the student's Assignment List looks at the exchange, not only at her next
+    submit; a missing cache is not created.
+    """
+
+    def start(self):
+        """Close the cache if it exists, then list as nbgrader does."""
+        if os.path.isdir(self.cache):
+            private_folder(Path(self.cache), self.log)
+        return super().start()
