@@ -65,10 +65,11 @@ c.Execute.timeout = 120
 # Solution regions and hidden tests use nbgrader's default markers:
 #   ### BEGIN SOLUTION / ### END SOLUTION, ### BEGIN HIDDEN TESTS / ### END HIDDEN TESTS.
 
-# nbgrader's release steps, and one more: every visible test cell (a test cell of 0
+# nbgrader's release steps, and two more: every visible test cell (a test cell of 0
 # points) gets the tag `raises-exception`, so Run All in a fresh release goes on past a
 # test of a function not written yet (JupyterLab and nbclient honour the tag), while
-# Validate still reports the failed test.
+# Validate still reports the failed test; and the gradebook gets the assignment's due
+# date from c.GraspkitCourse.due (make grade sets it too, on every run).
 c.GenerateAssignment.preprocessors = [
     "nbgrader.preprocessors.IncludeHeaderFooter",
     "nbgrader.preprocessors.InstantiateTests",
@@ -83,6 +84,7 @@ c.GenerateAssignment.preprocessors = [
     "nbgrader.preprocessors.ComputeChecksums",
     "nbgrader.preprocessors.CheckCellMetadata",
     "gradertests.course.release.TagVisibleTests",
+    "gradertests.course.due_dates.SaveDueDate",
 ]
 
 # A student who deletes a graded cell gains nothing: autograde puts the cell back from the

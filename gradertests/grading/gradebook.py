@@ -9,11 +9,14 @@ the steps of the pipeline do.
 
 from __future__ import annotations
 
+import tempfile
+
 from gradertests.course.config import gradebook_url
+from gradertests.course.due_dates import save_due_date
 from gradertests.course.layout import Course
 from gradertests.grading.gradebook_steps import notebook_session
 
-__all__ = ["ensure_assignment", "export_grades", "register", "zero_grades"]
+__all__ = ["due_of", "ensure_assignment", "export_grades", "register", "zero_grades"]
 
 
 def _gradebook(course: Course, config):
@@ -22,26 +25,49 @@ def _gradebook(course: Course, config):
 
 
 def ensure_assignment(course: Course, config, assignment: str) -> None:
-    """Make sure the gradebook knows ``assignment``, as ``nbgrader generate_assignment`` does.
+    """Make sure the gradebook knows ``assignment`` as ``nbgrader generate_assignment`` does.
 
     When it does not, nbgrader's ``GenerateAssignment`` converter runs here, in the
-    grading process (nbgrader's own command would start a new Python for it).
+    grading process (nbgrader's own command would start a new Python for it), with its
+    steps of ``nbgrader_config.py``, so its ``SaveCells`` registers the source cells the
+    hidden tests are restored from. Its release is written to a scratch folder and
+    thrown away: nothing under the course's ``notebooks/`` is written (the release
+    there is ``make release``'s, with its fingerprint). Every time, the gradebook's due
+    date is set from ``c.GraspkitCourse.due``
+    (:func:`gradertests.course.due_dates.save_due_date`).
     """
     from nbgrader.api import MissingEntry
-    from nbgrader.converters import GenerateAssignment
-    from nbgrader.coursedir import CourseDirectory
 
     with _gradebook(course, config) as gradebook:
         try:
             gradebook.find_assignment(assignment)
-            return
+            known = True
         except MissingEntry:
-            pass
-    coursedir = CourseDirectory(config=config, root=str(course.root))
-    coursedir.assignment_id = assignment
-    converter = GenerateAssignment(coursedir=coursedir, config=config)
-    converter.force = converter.create_assignment = True
-    converter.start()
+            known = False
+    if not known:
+        _generate_unreleased(course, config, assignment)
+    with _gradebook(course, config) as gradebook:
+        save_due_date(gradebook, config, assignment)
+
+
+def _generate_unreleased(course: Course, config, assignment: str) -> None:
+    """Run nbgrader's ``GenerateAssignment`` on ``assignment`` into a scratch release folder."""
+    from nbgrader.converters import GenerateAssignment
+    from nbgrader.coursedir import CourseDirectory
+
+    with tempfile.TemporaryDirectory(prefix="graspkit-register-") as scratch:
+        coursedir = CourseDirectory(config=config, root=str(course.root))
+        coursedir.release_directory = scratch  # absolute: nbgrader joins it to the root as is
+        coursedir.assignment_id = assignment
+        converter = GenerateAssignment(coursedir=coursedir, config=config)
+        converter.force = converter.create_assignment = True
+        converter.start()
+
+
+def due_of(course: Course, config, assignment: str):
+    """The gradebook's due date of ``assignment`` (naive UTC), or None."""
+    with _gradebook(course, config) as gradebook:
+        return gradebook.find_assignment(assignment).duedate
 
 
 def register(course: Course, config, assignment: str, student: str, timestamp: bool = True) -> None:

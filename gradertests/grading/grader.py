@@ -41,7 +41,14 @@ from gradertests.grading.pool import NotIsolated
 from gradertests.grading.record import RECORD, read_record, record, write_record
 from gradertests.grading.scheduler import Scheduler
 from gradertests.grading.seeds import course_secret
-from gradertests.grading.submission import Job, prepare, read, submissions
+from gradertests.grading.submission import (
+    Job,
+    late_inputs,
+    late_settings,
+    prepare,
+    read,
+    submissions,
+)
 
 __all__ = ["NotIsolated", "Progress", "grade"]
 
@@ -83,11 +90,21 @@ class _Grading:
         self.sanitizers = preprocessors(config, SANITIZE)
         self.recorders = preprocessors(config, RECORDERS)
         self.rejudged: list[tuple[str, str]] = []
+        self.late_settings = late_settings(config)
+        self.due: dict[str, object] = {}  # the gradebook's due date of each assignment
+
+    def late(self, assignment: str, student: str) -> bytes:
+        """What the late penalty of a submission depends on (:func:`late_inputs`)."""
+        if assignment not in self.due:
+            self.due[assignment] = gradebook.due_of(self.course, self.config, assignment)
+        due = self.due[assignment]
+        return late_inputs(self.course, assignment, student, due, self.late_settings)
 
     def prepare(self, assignment: str, student: str) -> Job | None:
         """A job for the sandbox, or None when the submission needs no run."""
         course, config = self.course, self.config
-        submitted = read(course, assignment, student, self.secret)
+        late = self.late(assignment, student)
+        submitted = read(course, assignment, student, self.secret, late)
         if submitted.graded:
             return None
         if rejudge.rejudge_submission(course, config, submitted, self.secret, self.recorders):

@@ -18,6 +18,7 @@ import nbformat
 
 from gradertests.course.layout import Course
 from gradertests.course.markers import grade_id
+from gradertests.grading import gradebook
 from gradertests.grading.hidden import cases_digest, hidden_calls, hidden_cells
 from gradertests.grading.record import (
     hidden_output,
@@ -98,6 +99,7 @@ def rejudge_submission(
         )
         return False
     reasons = _judge_again(hidden, notebook, old)
+    gradebook.register(course, config, assignment, student)  # its time may be a new one
     resources = resources_for(course, config, assignment, student)
     job = Job(student, assignment, notebook, resources, submitted.full_print, hidden)
     notebook, unscorable = save_scores(course, config, job, notebook, recorders)

@@ -28,6 +28,8 @@ from gradertests.grading.results import writable
 __all__ = [
     "Job",
     "Submitted",
+    "late_inputs",
+    "late_settings",
     "prepare",
     "read",
     "read_submission",
@@ -85,6 +87,43 @@ def _judging_inputs() -> bytes:
 def _run_inputs(solution: Path) -> bytes:
     grader = REPO_ROOT / "gradertests"
     return solution.read_bytes() + b"".join((grader / name).read_bytes() for name in RUN_MODULES)
+
+
+def late_settings(config) -> bytes:
+    """The settings a late penalty follows: nbgrader's ``AssignLatePenalties`` and its plugin's.
+
+    That is ``c.AssignLatePenalties`` (which plugin) and the plugin's section and those of
+    the classes it derives from (``c.LateSubmissionPlugin.penalty_method`` for nbgrader's).
+
+    Examples
+    --------
+    >>> from traitlets.config import Config
+    >>> c = Config()
+    >>> c.LateSubmissionPlugin.penalty_method = "zero"
+    >>> late_settings(c) == late_settings(Config())
+    False
+    """
+    from nbgrader.preprocessors import AssignLatePenalties
+
+    plugin = AssignLatePenalties(config=config).plugin_class
+    sections = ["AssignLatePenalties", *(k.__name__ for k in plugin.mro())]
+    found = {s: {k: repr(v) for k, v in config[s].items()} for s in sections if s in config}
+    return json.dumps(
+        [f"{plugin.__module__}.{plugin.__qualname__}", found], sort_keys=True
+    ).encode()
+
+
+def late_inputs(course: Course, assignment: str, student: str, due, settings: bytes) -> bytes:
+    """What a submission's late penalty depends on, besides its score.
+
+    The assignment's due date ``due`` (the gradebook's), the submission's
+    ``timestamp.txt`` (read only when it is a regular file) and the late-penalty
+    ``settings`` (:func:`late_settings`): a change to any of them makes the grade record
+    out of date, so the penalty is worked out again (without running the notebook).
+    """
+    stamp = course.path("submitted", assignment, student).parent / "timestamp.txt"
+    written = stamp.read_bytes()[:200] if regular_file(stamp) else b""
+    return b"\0".join([str(due).encode(), written, settings])
 
 
 def regular_file(path: Path) -> bool:
@@ -150,7 +189,8 @@ class Submitted:
 
     ``run_print`` covers what a run depends on (the submission, the source notebook, the
     sandbox and the harness, the secret); ``full_print`` adds the checks and the grader,
-    so a grade record that matches it is still the grade.
+    and what the late penalty depends on (the due date, the submission's time, the
+    late-penalty settings), so a grade record that matches it is still the grade.
     """
 
     assignment: str
@@ -166,13 +206,19 @@ class Submitted:
         return self.record.get("fingerprint") == self.full_print
 
 
-def read(course: Course, assignment: str, student: str, secret: bytes | None) -> Submitted:
-    """Read a submission and its last grade record once, for every step that needs them."""
+def read(
+    course: Course, assignment: str, student: str, secret: bytes | None, late: bytes = b""
+) -> Submitted:
+    """Read a submission and its last grade record once, for every step that needs them.
+
+    ``late``: what its late penalty depends on (:func:`late_inputs`); part of what decides
+    whether its grade record is still its grade, not of what decides whether it must run.
+    """
     raw = read_submission(course, assignment, student)
     solution = course.path("solutions", assignment)
     submitted = raw or b"not a regular file"
     run_print = fingerprint(submitted, _run_inputs(solution), secret or b"")
-    full_print = fingerprint(run_print.encode(), _judging_inputs())
+    full_print = fingerprint(run_print.encode(), _judging_inputs(), late)
     record = read_record(course.path("autograded", assignment, student).parent / RECORD)
     return Submitted(assignment, student, raw, run_print, full_print, record)
 
