@@ -57,12 +57,15 @@ def save_due_date(gradebook, config: Config, assignment: str):
 
     Examples
     --------
-    >>> from nbgrader.api import Gradebook
+    >>> class Gradebook:  # what is asked of nbgrader's, shown
+    ...     def update_or_create_assignment(self, name, **kwargs):
+    ...         return name, kwargs
     >>> c = Config()
     >>> c.GraspkitCourse.due = {"02_wrenches": "2027-02-19 23:59:00 UTC"}
-    >>> with Gradebook("sqlite:///:memory:") as gradebook:
-    ...     save_due_date(gradebook, c, "02_wrenches").duedate
-    datetime.datetime(2027, 2, 19, 23, 59)
+    >>> save_due_date(Gradebook(), c, "02_wrenches")
+    ('02_wrenches', {'duedate': datetime.datetime(2027, 2, 19, 23, 59)})
+    >>> save_due_date(Gradebook(), c, "03_grasp_map")  # no date: the gradebook's is kept
+    ('03_grasp_map', {})
     """
     due = due_date(config, assignment)
     if due is None:

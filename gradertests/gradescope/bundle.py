@@ -56,8 +56,8 @@ TREES = ("lib/graspkit", "gradertests")
 #: ``run_autograder`` imports them): the tests, benchmarks and fixtures, and the course
 #: tools of ``make demo``, ``lab``, ``lectures`` and ``publish`` with the submission
 #: builder they share with the tests, and the lecture site's template. ``course/release.py``
-#: stays: the engine runs ``nbgrader generate_assignment``, whose steps include its
-#: ``TagVisibleTests``.
+#: and ``course/due_dates.py`` stay: the engine runs ``nbgrader generate_assignment``, whose
+#: steps include their ``TagVisibleTests`` and ``SaveDueDate``.
 LEFT_OUT = tuple(
     PurePosixPath(p)
     for p in (

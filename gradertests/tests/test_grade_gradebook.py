@@ -213,3 +213,34 @@ def test_due_dates_reach_the_gradebook_and_late_work_is_flagged_then_penalised(t
     assert float(rows["tardy"]["score"]) == 0
     assert float(rows["tardy"]["late_submission_penalty"]) == full
     assert float(rows["prompt"]["score"]) == full
+
+    # the same notebook handed in again after the due date: late, at the next make grade
+    (course.path("submitted", ONE, "prompt").parent / "timestamp.txt").write_text(LATE)
+    done = _make_grade(course.root, "--no-feedback", code=REPO_ROOT)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert _lateness(course)["prompt"] == (LATE_SECONDS, full, full)
+
+
+def test_a_grade_record_is_out_of_date_when_what_decides_lateness_changes(tmp_path):
+    from traitlets.config import Config
+
+    from gradertests.grading.submission import late_inputs, late_settings, read
+
+    course = Course.create(tmp_path / "course")
+    _hand_in(course, "ada", ON_TIME, REPO_ROOT)
+    settings = late_settings(load_config(course.root))
+
+    def record_matches(due, settings=settings) -> bool:
+        """Whether a grade record written now would still be the grade under ``due``."""
+        late = late_inputs(course, ONE, "ada", due, settings)
+        return read(course, ONE, "ada", None, late).full_print == current
+
+    current = read(course, ONE, "ada", None, late_inputs(course, ONE, "ada", DUE, settings))
+    current = current.full_print
+    assert record_matches(DUE)  # nothing changed: still the grade
+    assert not record_matches(datetime(2027, 2, 4))  # the due date moved
+    penalty = Config()
+    penalty.LateSubmissionPlugin.penalty_method = "zero"
+    assert not record_matches(DUE, late_settings(penalty))  # a penalty configured
+    (course.path("submitted", ONE, "ada").parent / "timestamp.txt").write_text(LATE)
+    assert not record_matches(DUE)  # handed in again, later

@@ -260,8 +260,10 @@ def test_the_archive_leaves_out_what_grading_never_imports(archive):
         assert not [n for n in names if n.startswith(folder)], folder
     for tool in ("demo", "lab", "lectures", "publish", "submissions"):
         assert f"gradertests/course/{tool}.py" not in names, tool
-    # The engine runs nbgrader generate_assignment, whose steps include release's TagVisibleTests.
+    # The engine runs nbgrader generate_assignment, whose steps include release's TagVisibleTests
+    # and due_dates' SaveDueDate.
     assert "gradertests/course/release.py" in names
+    assert "gradertests/course/due_dates.py" in names
     for template in ("setup.sh", "run_autograder"):
         assert f"gradertests/gradescope/templates/{template}" in names
 
