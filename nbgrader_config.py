@@ -136,6 +136,10 @@ c.Autograde.autograde_preprocessors = [
     "nbgrader.preprocessors.AssignLatePenalties",
     "nbgrader.preprocessors.CheckCellMetadata",
 ]
+# Late work (timestamp.txt after the due date of c.GraspkitCourse.due, which the gradebook
+# gets from here) is flagged, and keeps its score under nbgrader's default late-submission
+# plugin. To give it zero instead (make grade and plain nbgrader alike):
+# c.LateSubmissionPlugin.penalty_method = "zero"
 
 # The course secret of `make grade` (and Gradescope's engine): a file outside the
 # repository that only staff can read. With it, every student's hidden inputs are their

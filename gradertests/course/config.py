@@ -58,8 +58,10 @@ class GraspkitCourse(Configurable):
     due = Dict(
         value_trait=Unicode(),
         help="When each assignment is due, {assignment id: date}, for example "
-        "'2027-02-05 23:59:00 UTC'. `make publish` refuses a release that hands out answers "
-        "of an assignment not yet past its due date.",
+        "'2027-02-05 23:59:00 UTC'. nbgrader's gradebook gets these dates (`make grade`, "
+        "`nbgrader generate_assignment`), so the formgrader, `grades.csv` and nbgrader's late "
+        "penalties go by them; `make publish` refuses a release that hands out answers of an "
+        "assignment not yet past its due date.",
     ).tag(config=True)
 
     gives_away = Dict(
