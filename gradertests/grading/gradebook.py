@@ -27,20 +27,21 @@ def _gradebook(course: Course, config):
 def ensure_assignment(course: Course, config, assignment: str) -> None:
     """Make sure the gradebook knows ``assignment`` as ``nbgrader generate_assignment`` does.
 
-    When it does not, nbgrader's ``GenerateAssignment`` converter runs here, in the
-    grading process (nbgrader's own command would start a new Python for it), with its
-    steps of ``nbgrader_config.py``, so its ``SaveCells`` registers the source cells the
-    hidden tests are restored from. Its release is written to a scratch folder and
-    thrown away: nothing under the course's ``notebooks/`` is written (the release
-    there is ``make release``'s, with its fingerprint). Every time, the gradebook's due
-    date is set from ``c.GraspkitCourse.due``
-    (:func:`gradertests.course.due_dates.save_due_date`).
+    When it does not know its notebook (a fresh gradebook, or an assignment that the
+    formgrader's "Add new assignment" created by name alone), nbgrader's
+    ``GenerateAssignment`` converter runs here, in the grading process (nbgrader's own
+    command would start a new Python for it), with its steps of ``nbgrader_config.py``,
+    so its ``SaveCells`` registers the source cells the hidden tests are restored from.
+    Its release is written to a scratch folder and thrown away: nothing under the
+    course's ``notebooks/`` is written (the release there is ``make release``'s, with its
+    fingerprint). Every time, the gradebook's due date is set from
+    ``c.GraspkitCourse.due`` (:func:`gradertests.course.due_dates.save_due_date`).
     """
     from nbgrader.api import MissingEntry
 
     with _gradebook(course, config) as gradebook:
         try:
-            gradebook.find_assignment(assignment)
+            gradebook.find_notebook(assignment, assignment)  # the kit's one notebook per id
             known = True
         except MissingEntry:
             known = False

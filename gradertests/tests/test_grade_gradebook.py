@@ -22,6 +22,7 @@ from datetime import datetime
 from pathlib import Path
 
 import nbformat
+import pytest
 
 from gradertests.course.config import load_config
 from gradertests.course.layout import REPO_ROOT, Course, notebook_path
@@ -137,10 +138,23 @@ def _registered(course: Course) -> dict:
         return found
 
 
-def test_make_grade_registers_what_nbgrader_generate_assignment_registers(tmp_path, monkeypatch):
+def _named_only(course: Course) -> None:
+    """The assignment by name alone, as the formgrader's "Add new assignment" leaves it."""
+    from nbgrader.api import Gradebook
+
+    with Gradebook(course.gradebook_url()) as book:
+        book.add_assignment(ONE, duedate="2030-01-01 00:00:00 UTC")
+
+
+@pytest.mark.parametrize("before", [None, _named_only], ids=["fresh", "named_only"])
+def test_make_grade_registers_what_nbgrader_generate_assignment_registers(
+    tmp_path, monkeypatch, before
+):
     bin_dir = str(Path(sys.executable).parent)  # nbgrader's gradebook calls `alembic`
     monkeypatch.setenv("PATH", bin_dir + os.pathsep + os.environ.get("PATH", ""))
     graded = Course.create(tmp_path / "graded")
+    if before:
+        before(graded)
     gradebook.ensure_assignment(graded, load_config(graded.root), ONE)
     assert not (graded.root / "notebooks").exists()  # nothing released into the course
 
@@ -180,6 +194,17 @@ def _lateness(course: Course) -> dict[str, tuple[float, float | None, float]]:
         }
 
 
+def _formgrader_due(course: Course) -> str | None:
+    """The due date the formgrader's Manage Assignments shows for ONE (its API's)."""
+    from nbgrader.apps.api import NbGraderAPI
+    from nbgrader.coursedir import CourseDirectory
+
+    config = load_config(course.root)
+    coursedir = CourseDirectory(config=config, root=str(course.root))
+    api = NbGraderAPI(coursedir=coursedir, config=config)
+    return api.get_assignment(ONE, released=[ONE])["display_duedate"]
+
+
 def test_due_dates_reach_the_gradebook_and_late_work_is_flagged_then_penalised(tmp_path):
     course = Course.create(tmp_path / "course")
     _hand_in(course, "prompt", ON_TIME, REPO_ROOT)
@@ -196,6 +221,7 @@ def test_due_dates_reach_the_gradebook_and_late_work_is_flagged_then_penalised(t
     assert late["tardy"] == (LATE_SECONDS, 0, full)
     rows = _csv_rows(course.root)
     assert {rows[s]["duedate"] for s in rows} == {str(DUE)}
+    assert _formgrader_due(course) == "2027-02-05 23:59:00 UTC"
     assert rows["tardy"]["late_submission_penalty"] == "0.0"
     assert float(rows["tardy"]["score"]) == float(rows["prompt"]["score"]) == full
 
