@@ -110,9 +110,11 @@ def test_make_grade_on_a_fresh_gradebook_leaves_git_status_clean(tmp_path):
     _hand_in(course, "ada", ON_TIME, clone)
     assert not (clone / "gradebook.db").exists()
 
-    done = _make_grade(clone, "--no-feedback")
+    done = _make_grade(clone)  # everything make grade writes: feedback, report, grades.csv
 
     assert done.returncode == 0, done.stderr[-3000:]
+    assert course.path("feedback", ONE, "ada").exists()
+    assert (clone / "grades.csv").exists() and (clone / "reports" / f"{ONE}.html").exists()
     assert _git(clone, "status", "--porcelain", "--untracked-files=all") == ""
     assert _tree(clone / "notebooks") == released
     autograded = [c for c in course.scores(ONE)["ada"].values() if not c.needs_manual_grade]
