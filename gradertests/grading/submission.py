@@ -122,7 +122,10 @@ def late_inputs(course: Course, assignment: str, student: str, due, settings: by
     out of date, so the penalty is worked out again (without running the notebook).
     """
     stamp = course.path("submitted", assignment, student).parent / "timestamp.txt"
-    written = stamp.read_bytes()[:200] if regular_file(stamp) else b""
+    written = b""
+    if regular_file(stamp):
+        with stamp.open("rb") as handle:
+            written = handle.read(200)  # a time is short; a huge file is not read whole
     return b"\0".join([str(due).encode(), written, settings])
 
 
