@@ -18,7 +18,7 @@ ID ?=
 NBGRADER := PATH="$(CURDIR)/$(VENV)/bin:$$PATH" PYTHONPATH=$(CURDIR) $(VENV)/bin/nbgrader
 
 .PHONY: help venv lock release demo test lint lab lectures grade gradescope bench clean \
-	publish collect release-feedback need-id
+	publish collect release-feedback need-id check-course
 
 help:
 	@echo "make demo     release the notebooks, grade the sample class, print the scores"
@@ -29,6 +29,7 @@ help:
 	@echo "make collect ID=...          take the students' submissions from the exchange"
 	@echo "make grade    grade every submission in COURSE/submitted/ (GRADE_ARGS='--jobs 4 ...')"
 	@echo "make release-feedback ID=... put the feedback pages in the exchange for students"
+	@echo "make check-course STUDENT=...  what that unix user can read or write of the course"
 	@echo "make lectures run the solved walkthroughs into a static site, build/lectures/"
 	@echo "make gradescope  dist/gradescope/autograder.zip for Gradescope (GRADESCOPE_ARGS='--assignment ID')"
 	@echo "make bench    benchmarks: class grading against plain nbgrader, rejudging, notebook and import times"
@@ -77,11 +78,21 @@ need-id:
 publish: need-id $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.course.publish $(ID)
 
+# collect and release-feedback: nbgrader's command under the staff umask, then every
+# private record of the course (submitted/, autograded/, feedback/, the gradebook...) made
+# staff-only (gradertests/course/permissions.py).
+STAFF_ONLY := PYTHONPATH=$(CURDIR) $(PY) -m gradertests.course.permissions --course $(CURDIR)
+
 collect: need-id $(STAMP)
-	$(NBGRADER) collect $(ID) --update
+	$(STAFF_ONLY) nbgrader collect $(ID) --update
 
 release-feedback: need-id $(STAMP)
-	$(NBGRADER) release_feedback $(ID)
+	$(STAFF_ONLY) nbgrader release_feedback $(ID)
+
+# What the unix user STUDENT can read or write of the course and its exchange.
+check-course: $(STAMP)
+	@test -n "$(STUDENT)" || { echo "say which account: STUDENT=<unix user>, e.g. STUDENT=alice"; exit 2; }
+	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.course.check --course $(COURSE) $(STUDENT)
 
 grade: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m gradertests.grading --course $(COURSE) $(GRADE_ARGS)

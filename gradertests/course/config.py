@@ -69,6 +69,14 @@ class GraspkitCourse(Configurable):
         "(functions of the same name are found without it).",
     ).tag(config=True)
 
+    staff_group = Unicode(
+        "",
+        help="The unix group of the course's staff, for example 'graspkit-staff'. With it, "
+        "what `make collect`, `make grade` and `make release-feedback` write (submitted/, "
+        "autograded/, feedback/, reports/, the gradebook, grades.csv) is the group's: folders "
+        "2770, files 0660. Empty: the owner's only (folders 0700, files 0600).",
+    ).tag(config=True)
+
     @validate("due")
     def _dates(self, proposal: dict) -> dict:
         from nbgrader.utils import parse_utc

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from gradertests.course.config import load_config
+from gradertests.course.permissions import staff_modes
 from gradertests.grading.grader import NotIsolated, grade
 from gradertests.grading.limits import add_flags, from_config, from_flags
 
@@ -41,7 +43,9 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; the exit status reports grader failures only."""
     args = _parser().parse_args(argv)
-    limits = from_flags(args, from_config(load_config(args.course)))
+    config = load_config(args.course)
+    os.umask(staff_modes(config).umask)  # what the run writes is staff-only from the start
+    limits = from_flags(args, from_config(config))
     try:
         records = grade(
             args.course,

@@ -14,8 +14,8 @@ they exist:
 
 Per class, once its submissions are graded: :data:`CLASS_STEPS` -- the class report; then,
 once per run, :data:`RUN_STEPS` -- feedback pages (``nbgrader generate_feedback``'s converter,
-every assignment's pages at once) and ``grades.csv`` (nbgrader's CSV exporter, every
-assignment at once).
+every assignment's pages at once), ``grades.csv`` (nbgrader's CSV exporter, every
+assignment at once) and the staff-only modes of what the run wrote.
 """
 
 from __future__ import annotations
@@ -126,7 +126,14 @@ def grades_csv(run: Run) -> None:
     gradebook.export_grades(run.course, run.config)
 
 
+def staff_only(run: Run) -> None:
+    """The course's private records staff-only (:mod:`gradertests.course.permissions`)."""
+    from gradertests.course.permissions import make_staff_only, say_problems
+
+    say_problems(make_staff_only(run.course.root, run.config))
+
+
 #: After grading, for each assignment, in order.
 CLASS_STEPS: list[Callable[[ClassRun], None]] = [class_report]
 #: After the class steps of every assignment, once per run, in order.
-RUN_STEPS: list[Callable[[Run], None]] = [feedback_pages, grades_csv]
+RUN_STEPS: list[Callable[[Run], None]] = [feedback_pages, grades_csv, staff_only]
