@@ -28,6 +28,11 @@ c.Exchange.root = os.environ.get("GRASPKIT_EXCHANGE") or os.path.join(COURSE_ROO
 from graspkit.exchange import STAFF_EXCHANGE, configure  # noqa: E402
 
 configure(c, STAFF_EXCHANGE)
+# For staff (where gradertests is importable), a release goes through `make publish`'s
+# gate (gradertests/course/gates.py): from `nbgrader release_assignment` and from the
+# formgrader's Release button alike.
+if importlib.util.find_spec("gradertests") is not None:
+    c.ExchangeFactory.release_assignment = "gradertests.course.gates.GatedReleaseAssignment"
 
 # The kit's own settings are c.GraspkitCourse.* and c.GraspkitGrade.*, each described in
 # gradertests/course/config.py; the kit's commands stop on a misspelled one or a wrong type.

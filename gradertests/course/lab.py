@@ -12,7 +12,9 @@ user's own Jupyter settings):
   ``JUPYTER_CONFIG_PATH``; the Lab plugins are also locked, so they cannot be switched
   back on from the plugin manager.
 - ``staff``: every nbgrader tool, with the course folder (the repository) as the
-  Formgrader's course.
+  Formgrader's course. The formgrader is the kit's (:mod:`gradertests.course.formgrader`:
+  nbgrader's, with ``make release``'s safety on its Generate button and ``make publish``'s
+  gate on its Release button), loaded in place of nbgrader's server extension.
 
 Both modes read the course's ``nbgrader_config.py`` (course id, exchange folder) through
 a config file in their launch folder, create the exchange folder when it is missing (so
@@ -49,6 +51,11 @@ STAFF_TOOLS = {
 }
 
 
+NBGRADER_FORMGRADER = "nbgrader.server_extensions.formgrader"
+#: Staff's formgrader: nbgrader's, with the kit's Generate and staff-only records.
+KIT_FORMGRADER = "gradertests.course.formgrader"
+
+
 def _write_json(path: Path, content: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(content, indent=2, sort_keys=True) + "\n")
@@ -68,7 +75,7 @@ def config_dir(mode: str, course: Path = REPO_ROOT) -> Path:
     if mode == "staff":
         settings.append(f"c.CourseDirectory.root = {str(course)!r}")
     (folder / "nbgrader_config.py").write_text("\n".join(settings) + "\n")
-    disabled = STAFF_TOOLS if mode == "student" else {"lab": [], "server": []}
+    disabled = STAFF_TOOLS if mode == "student" else {"lab": [], "server": [NBGRADER_FORMGRADER]}
     # What `jupyter labextension disable --level=user` and `jupyter labextension lock`
     # write into a config folder, and what `jupyter server extension disable --user` writes.
     plugins = {name: True for name in disabled["lab"]}
@@ -77,6 +84,8 @@ def config_dir(mode: str, course: Path = REPO_ROOT) -> Path:
         {"disabledExtensions": plugins, "lockedExtensions": plugins},
     )
     extensions = {name: False for name in disabled["server"]}
+    if mode == "staff":  # the formgrader through the kit's gates, in place of nbgrader's
+        extensions[KIT_FORMGRADER] = True
     _write_json(
         folder / "jupyter_server_config.json", {"ServerApp": {"jpserver_extensions": extensions}}
     )
@@ -116,6 +125,10 @@ def main(argv: list[str] | None = None) -> None:
     env["JUPYTER_CONFIG_PATH"] = os.pathsep.join(filter(None, paths))
     if args.mode == "staff":  # the hidden tests of the instructor notebooks import gradertests
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
+        # and the formgrader's gradebook runs `alembic`, a script of this Python's venv
+        env["PATH"] = os.pathsep.join(
+            filter(None, [str(Path(sys.executable).parent), env.get("PATH")])
+        )
     argv = command(directory, lab_args, is_root=os.geteuid() == 0)
     print(f"JupyterLab for {args.mode}s in {directory}/: {' '.join(argv[1:])}", flush=True)
     # The Assignment List fetches into the server's working folder (nbgrader reads its

@@ -32,10 +32,13 @@ __all__ = [
     "fingerprint",
     "is_generated",
     "generate_releases",
+    "install_release",
+    "kept_lines",
     "main",
 ]
 
 STAMP = "graspkit"  # the notebook metadata key that holds the release fingerprint
+WHEN = "%Y%m%dT%H%M%SZ"  # the UTC time in the name of a kept notebook
 
 
 class TagVisibleTests(NbGraderPreprocessor):
@@ -159,6 +162,26 @@ def _install(fresh: Path, destination: Path, released: Released, when: str) -> N
             released.append(target)
 
 
+def install_release(fresh: Path, destination: Path) -> Released:
+    """Install one freshly generated release folder over ``destination``, as the release does.
+
+    An edited notebook of ``destination`` is moved to ``kept/`` beside it (listed in the
+    result's ``kept``); every notebook written carries its fingerprint.
+    """
+    released = Released()
+    _install(Path(fresh), Path(destination), released, datetime.now(UTC).strftime(WHEN))
+    return released
+
+
+def kept_lines(released: Released) -> list[str]:
+    """What a release says about each edited notebook it moved aside."""
+    return [
+        f"KEPT: {edited} had changed since the last release; it was not overwritten but "
+        f"moved to {kept}. Work in your own fetched copy (see the README), not in notebooks/."
+        for edited, kept in released.kept.items()
+    ]
+
+
 def generate_releases(target: Path, assignments: list[str] | None = None) -> Released:
     """Write the release of each assignment (default: all present) under ``target``.
 
@@ -167,7 +190,7 @@ def generate_releases(target: Path, assignments: list[str] | None = None) -> Rel
     """
     assignments = present_assignments() if assignments is None else assignments
     released = Released()
-    when = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    when = datetime.now(UTC).strftime(WHEN)
     with tempfile.TemporaryDirectory(prefix="graspkit-release-") as scratch:
         course = Course.create(Path(scratch))
         for assignment in assignments:
@@ -186,11 +209,8 @@ def main(argv: list[str] | None = None) -> None:
     released = generate_releases(args.to, args.assignments or None)
     for path in released:
         print(f"released {path.relative_to(path.parents[2])}")
-    for edited, kept in released.kept.items():
-        print(
-            f"KEPT: {edited} had changed since the last release; it was not overwritten but "
-            f"moved to {kept}. Work in your own fetched copy (see the README), not in notebooks/."
-        )
+    for line in kept_lines(released):
+        print(line)
 
 
 if __name__ == "__main__":
