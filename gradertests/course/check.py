@@ -301,7 +301,7 @@ class _Walk:
         listed = path.parent in self.tops  # what is in a top folder is listed one by one
         for parent in [] if listed else path.parents:  # else with a folder above, if it can
             shown = self.shown.get(parent)
-            if shown and not access & ~shown.access & ~Access.SEARCH and not excess & ~shown.excess:
+            if shown and shown.rule == rule and not access & ~shown.access & ~Access.SEARCH:
                 shown.below += 1
                 return
         finding = Finding(path, access, excess, rule, rule_access)
