@@ -240,7 +240,7 @@ def allowed(
     if exchange is not None and path == exchange:
         sticky = found.st_mode & stat.S_ISVTX
         extra = Access.WRITE if sticky else Access.NONE
-        return Access.SEARCH | Access.READ | extra, "exchange root: search and list"
+        return Access.SEARCH | Access.READ | extra, "exchange root: search, list; create if sticky"
     parts = path.relative_to(exchange).parts if exchange and exchange in path.parents else ()
     return _in_exchange(parts[1:], found, account) if parts else (Access.SEARCH, _COURSE)
 
