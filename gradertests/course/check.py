@@ -294,9 +294,11 @@ class _Walk:
     def judge(self, path: Path, found: os.stat_result) -> None:
         """Record what the account may do with ``path``."""
         access = self.access(path, found)
-        if access is None or access & ~Access.SEARCH == Access.NONE or self.owns_entry(path):
+        if access is None or access & ~Access.SEARCH == Access.NONE:
             return
         rule_access, rule = allowed(path, found, self.account, self.exchange)
+        if self.owns_entry(path):
+            rule_access, rule = _ANY, "inbound: her own submission"
         excess = access & ~rule_access
         listed = path.parent in self.tops  # what is in a top folder is listed one by one
         for parent in [] if listed else path.parents:  # else with a folder above, if it can

@@ -135,6 +135,7 @@ def test_after_a_round_the_records_are_staff_only_and_check_course_passes(server
     finally:
         run_as(server["staff"], "/bin/chmod", "o-x", str(course))
         run_as(server["staff"], "/bin/chmod", "o-r", str(gradebook))
+    print(checked.stdout)
     refused = [line for line in checked.stdout.splitlines() if "REFUSED" in line]
     assert checked.returncode == 1, checked.stdout
     assert [line for line in refused if f"{gradebook}: read" in line], checked.stdout
