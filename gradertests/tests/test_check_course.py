@@ -4,9 +4,12 @@ rename, an exchange root without its sticky bit, an ACL that opens a staff file)
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 import struct
 import subprocess
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -23,9 +26,20 @@ from gradertests.course.check import (
     granted,
 )
 from gradertests.course.layout import REPO_ROOT
-from gradertests.tests.users import make_user, remove_user, run_as, scratch_folder, user_python
+from gradertests.tests.unix_users import make_user, remove_user, run_as, unavailable
 
-pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="creating users needs root")
+pytestmark = pytest.mark.skipif(unavailable() is not None, reason=str(unavailable()))
+
+
+@contextlib.contextmanager
+def scratch_folder():
+    """A folder under the temporary folder every user can search (pytest's are 0700)."""
+    base = Path(tempfile.mkdtemp(prefix="graspkit-check-"))
+    base.chmod(0o755)
+    try:
+        yield base
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
@@ -75,12 +89,10 @@ def _entry(exchange: Path, owner: str, name: str, mode: int = 0o755) -> Path:
     return entry
 
 
-def _check(course: Path, student: str, staff: str) -> tuple[int, str]:
+def _check(python: Path, course: Path, student: str, staff: str) -> tuple[int, str]:
     """``make check-course``'s module, run as the member of staff (not root)."""
-    python = user_python(course.parent)
-    result = run_as(
-        staff, str(python), "-m", "gradertests.course.check", "--course", str(course), student
-    )
+    argv = [python, "-m", "gradertests.course.check", "--course", course, student]
+    result = run_as(staff, argv)
     return result.returncode, result.stdout + result.stderr
 
 
@@ -88,13 +100,13 @@ def _refused(said: str) -> list[str]:
     return [line for line in said.splitlines() if line.strip().startswith("REFUSED")]
 
 
-def test_an_exchange_as_the_policy_wants_it_passes_and_each_loosened_mode_fails(people):
+def test_an_exchange_as_the_policy_wants_it_passes_and_each_loosened_mode_fails(people, kit_python):
     student, classmate, staff = people
     with scratch_folder() as base:
         course, exchange = _course(base, staff, inbound_mode=0o3733)  # inbound sticky
         _entry(exchange, student, student)
         theirs = _entry(exchange, classmate, classmate, mode=0o700)
-        status, said = _check(course, student, staff)
+        status, said = _check(kit_python, course, student, staff)
         assert status == 0, said
         assert "check-course passes" in said and _refused(said) == []
         assert f"allowed {exchange}/feedback/0123abcd.html: read" in said
@@ -111,19 +123,19 @@ def test_an_exchange_as_the_policy_wants_it_passes_and_each_loosened_mode_fails(
         for path, mode, named in loosened:
             before = path.stat().st_mode
             path.chmod(mode)
-            status, said = _check(course, student, staff)
+            status, said = _check(kit_python, course, student, staff)
             path.chmod(before)
             assert status == 1, said
             assert any(named in line for line in _refused(said)), (named, said)
 
 
-def test_a_classmates_entry_in_an_inbound_without_the_sticky_bit_is_refused(people):
+def test_a_classmates_entry_in_an_inbound_without_the_sticky_bit_is_refused(people, kit_python):
     student, classmate, staff = people
     with scratch_folder() as base:
         course, exchange = _course(base, staff, inbound_mode=0o2733)  # nbgrader's inbound
         _entry(exchange, student, student)
         theirs = _entry(exchange, classmate, classmate, mode=0o700)
-        status, said = _check(course, student, staff)
+        status, said = _check(kit_python, course, student, staff)
         assert status == 1, said
         assert [line for line in _refused(said) if str(theirs) in line and "rename" in line]
         assert not [line for line in _refused(said) if f"{student}+01" in line]  # her own
@@ -161,7 +173,7 @@ def test_access_is_what_the_kernel_grants_the_account_modes_and_acls_alike(peopl
             if acl is not None:
                 os.setxattr(path, ACL_XATTR, _acl(acl))
             computed = granted(account, path)
-            reads = run_as(student, "/usr/bin/test", "-r", str(path)).returncode == 0
-            writes = run_as(student, "/usr/bin/test", "-w", str(path)).returncode == 0
+            reads = run_as(student, ["/usr/bin/test", "-r", path]).returncode == 0
+            writes = run_as(student, ["/usr/bin/test", "-w", path]).returncode == 0
             assert (Access.READ in computed, Access.WRITE in computed) == (reads, writes), name
         assert reads is False and writes is False  # the last case: masked

@@ -4,84 +4,86 @@ grade and release-feedback round, the course's records are the staff group's onl
 
 from __future__ import annotations
 
-import os
+import grp
 import shutil
 import stat
 import subprocess
+import tempfile
 from pathlib import Path
 
 import pytest
 
-from gradertests.course.layout import REPO_ROOT, Course
-from gradertests.tests.users import (
+from gradertests.course.layout import Course
+from gradertests.tests.unix_users import (
     make_group,
     make_user,
     remove_group,
     remove_user,
     run_as,
-    scratch_folder,
-    user_python,
+    unavailable,
+    user_checkout,
 )
 
 ASSIGNMENT = "01_convex_optimization"
-pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="creating users needs root")
+pytestmark = [
+    pytest.mark.skipif(unavailable() is not None, reason=str(unavailable())),
+    pytest.mark.xdist_group("isolation"),
+]
 
 
 @pytest.fixture(scope="module")
-def server():
+def server(kit_python):
     """A staff group with one member, a student, a course folder and a shared exchange."""
     group = make_group()
     staff, student = make_user(groups=(group,)), make_user()
+    base = Path(tempfile.mkdtemp(prefix="graspkit-server-"))
     try:
-        with scratch_folder() as base:
-            course = base / "course"
-            shutil.copytree(REPO_ROOT / "notebooks" / ASSIGNMENT, course / "notebooks" / ASSIGNMENT)
-            Course.create(course)
-            with (course / "nbgrader_config.py").open("a") as config:
-                config.write(f"\nc.GraspkitCourse.staff_group = {group!r}\n")
-            subprocess.run(["chown", "-R", f"{staff}:{group}", str(course)], check=True)
-            course.chmod(0o2770)
-            exchange = base / "exchange"
-            exchange.mkdir()
-            exchange.chmod(0o1777)  # what the README's set-up makes
-            for user in (staff, student):  # their homes: 0700, as the README's set-up makes
-                (base / user).mkdir()
-                subprocess.run(["chown", user, str(base / user)], check=True)
-                (base / user).chmod(0o700)
-            yield {"group": group, "staff": staff, "student": student, "base": base}
+        base.chmod(0o755)
+        checkout = user_checkout(kit_python)
+        course = base / "course"
+        shutil.copytree(checkout / "notebooks" / ASSIGNMENT, course / "notebooks" / ASSIGNMENT)
+        Course.create(course, checkout / "solutions", checkout)
+        with (course / "nbgrader_config.py").open("a") as config:
+            config.write(f"\nc.GraspkitCourse.staff_group = {group!r}\n")
+        subprocess.run(["chown", "-R", f"{staff}:{group}", str(course)], check=True)
+        course.chmod(0o2770)  # the README's set-up
+        (base / "exchange").mkdir()
+        (base / "exchange").chmod(0o1777)
+        for user in (staff, student):
+            Path(run_as(user, ["sh", "-c", "echo $HOME"]).stdout.strip()).chmod(0o700)
+        yield {"group": group, "staff": staff, "student": student, "base": base, "py": kit_python}
     finally:
         remove_user(staff)
         remove_user(student)
         remove_group(group)
+        shutil.rmtree(base, ignore_errors=True)
 
 
-def _run(user: str, base: Path, *argv: str):
-    """Run the kit's Python (or a script of its venv) as ``user``, in the user's home."""
-    python = user_python(base)
-    env = {"GRASPKIT_EXCHANGE": str(base / "exchange")}
-    result = run_as(user, str(python), *argv, env=env, cwd=base / user)
+def _run(server: dict, user: str, *argv) -> subprocess.CompletedProcess:
+    """Run the users' Python (or a script of its venv) as ``user``, in the user's home."""
+    program = argv[0] if str(argv[0]).startswith("/") else server["py"]
+    argv = argv[1:] if program == argv[0] else argv
+    env = {"GRASPKIT_EXCHANGE": str(server["base"] / "exchange")}
+    result = run_as(user, [program, *argv], env=env, timeout=900)
     assert result.returncode == 0, f"{argv}:\n{result.stdout[-2000:]}\n{result.stderr[-3000:]}"
     return result
 
 
-def _round(server: dict) -> None:
-    """Publish, fetch, submit (the student), collect, grade, feedback, release-feedback."""
+@pytest.fixture(scope="module")
+def after_a_round(server):
+    """Publish, fetch and submit (the student), collect, grade, release-feedback (staff)."""
     staff, student, base = server["staff"], server["student"], server["base"]
     course = base / "course"
-    _run(staff, base, "-m", "gradertests.course.publish", ASSIGNMENT, "--course", str(course))
+    _run(server, staff, "-m", "gradertests.course.publish", ASSIGNMENT, "--course", course)
     exchange = ["--course=graspkit", f"--Exchange.root={base / 'exchange'}"]
-    nbgrader = str(user_python(base).parent / "nbgrader")
+    nbgrader = server["py"].parent / "nbgrader"
     for step in ("fetch_assignment", "submit"):
-        _run(student, base, nbgrader, step, ASSIGNMENT, *exchange)
-    staff_only = ["-m", "gradertests.course.permissions", "--course", str(course), "nbgrader"]
-    _run(staff, base, *staff_only, "collect", ASSIGNMENT, "--update")
-    grade = ["-m", "gradertests.grading", "--course", str(course), "--jobs", "1"]
-    # Debian's Python 3.11.2 cannot render the pages (see test_isolation_user._as_user): root
-    # renders them with the kit's Python and umask 022, and release-feedback's pass fixes them.
-    _run(staff, base, *grade, "--no-feedback", "--cell-timeout", "60")
-    Course(course).generate_feedback(ASSIGNMENT)
-    subprocess.run(["chown", "-R", f"{staff}:{server['group']}", str(course)], check=True)
-    _run(staff, base, *staff_only, "release_feedback", ASSIGNMENT)
+        _run(server, student, nbgrader, step, ASSIGNMENT, *exchange)
+    staff_only = ["-m", "gradertests.course.permissions", "--course", course, "nbgrader"]
+    _run(server, staff, *staff_only, "collect", ASSIGNMENT, "--update")
+    _run(server, staff, "-m", "gradertests.grading", "--course", course, "--jobs", "1")
+    _run(server, staff, *staff_only, "release_feedback", ASSIGNMENT)
+    return server
 
 
 def _records(course: Path) -> list[Path]:
@@ -93,28 +95,22 @@ def _records(course: Path) -> list[Path]:
 
 
 def _check(server: dict) -> subprocess.CompletedProcess:
+    """``make check-course STUDENT=<the student>``, run by the member of staff."""
     course = server["base"] / "course"
-    python = user_python(server["base"])
-    argv = [str(python), "-m", "gradertests.course.check", "--course", str(course)]
+    argv = [server["py"], "-m", "gradertests.course.check", "--course", course, server["student"]]
     env = {"GRASPKIT_EXCHANGE": str(server["base"] / "exchange")}
-    return run_as(
-        server["staff"], *argv, server["student"], env=env, cwd=server["base"] / server["staff"]
-    )
+    return run_as(server["staff"], argv, env=env)
 
 
-@pytest.mark.xdist_group("isolation")
-def test_after_a_round_the_records_are_staff_only_and_check_course_passes(server):
-    _round(server)
+def test_after_a_round_the_records_are_staff_only_and_check_course_passes(after_a_round):
+    server = after_a_round
     course = server["base"] / "course"
-    gid = int(
-        subprocess.run(
-            ["getent", "group", server["group"]], capture_output=True, text=True, check=True
-        ).stdout.split(":")[2]
+    gid = grp.getgrnam(server["group"]).gr_gid
+    assert list((course / "submitted").rglob("*.ipynb")) and list(
+        course.glob("feedback/*/*/*.html")
     )
-    records = _records(course)
-    assert (course / "feedback").exists() and list((course / "submitted").rglob("*.ipynb"))
     loose = []
-    for path in records:
+    for path in _records(course):
         found = path.lstat()
         wanted = 0o2770 if stat.S_ISDIR(found.st_mode) else 0o660
         if stat.S_IMODE(found.st_mode) != wanted or found.st_gid != gid:
@@ -125,19 +121,31 @@ def test_after_a_round_the_records_are_staff_only_and_check_course_passes(server
     print(checked.stdout)  # what the README shows
     assert checked.returncode == 0, checked.stdout + checked.stderr
     assert "check-course passes" in checked.stdout and "REFUSED" not in checked.stdout
-    assert "feedback/" in checked.stdout  # the released page, allowed
+    assert "inbound: her own submission" in checked.stdout
 
     gradebook = course / "gradebook.db"
-    run_as(server["staff"], "/bin/chmod", "o+x", str(course))
-    run_as(server["staff"], "/bin/chmod", "o+r", str(gradebook))
+    run_as(server["staff"], ["/bin/chmod", "o+x", course])
+    run_as(server["staff"], ["/bin/chmod", "o+r", gradebook])
     try:
         checked = _check(server)
     finally:
-        run_as(server["staff"], "/bin/chmod", "o-x", str(course))
-        run_as(server["staff"], "/bin/chmod", "o-r", str(gradebook))
+        run_as(server["staff"], ["/bin/chmod", "o-x", course])
+        run_as(server["staff"], ["/bin/chmod", "o-r", gradebook])
     print(checked.stdout)
     refused = [line for line in checked.stdout.splitlines() if "REFUSED" in line]
     assert checked.returncode == 1, checked.stdout
     assert [line for line in refused if f"{gradebook}: read" in line], checked.stdout
-    for private in ("submitted", "autograded", "feedback", "grades.csv"):
+    for private in ("submitted", "autograded", "feedback", "reports", "grades.csv"):
         assert not [line for line in refused if f"{course}/{private}" in line], checked.stdout
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="nbgrader's release_feedback copies a page with the mode of the course's copy "
+    "(0660 now): graspkit.exchange.SafeReleaseFeedback must give the released page its mode",
+)
+def test_the_student_fetches_her_feedback_page(after_a_round):
+    server = after_a_round
+    exchange = ["--course=graspkit", f"--Exchange.root={server['base'] / 'exchange'}"]
+    nbgrader = server["py"].parent / "nbgrader"
+    _run(server, server["student"], nbgrader, "fetch_feedback", ASSIGNMENT, *exchange)
