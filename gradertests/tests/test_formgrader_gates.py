@@ -3,8 +3,12 @@ buttons send, to staff's ``make lab LAB_DIR=solutions`` (the browser test presse
 
 from __future__ import annotations
 
+import shutil
+import stat
+
 import pytest
 
+from gradertests.course.config import exchange_root, load_config
 from gradertests.course.release import is_generated
 from gradertests.tests.formgrader_course import (
     EARLY,
@@ -54,3 +58,25 @@ def test_generate_keeps_an_edited_release_and_leaves_a_fingerprinted_one(served)
     result = api.press("03_grasp_map", "assign")
     assert result["success"] is True, result
     assert kept(course, "03_grasp_map") == [] and is_generated(unedited)
+
+
+@pytest.mark.xdist_group("formgrader")
+def test_collect_leaves_the_submission_staff_only_whatever_its_inbound_modes(served):
+    course, lab = served
+    inbound = exchange_root(load_config(course.root)) / "graspkit" / "inbound"
+    inbound.mkdir(parents=True, exist_ok=True)
+    entry = inbound / f"root+{SAFE}+2026-12-01 12:00:00.000000 UTC+abc"  # nbgrader submit's name
+    entry.mkdir()
+    shutil.copy(course.path("notebooks", SAFE), entry)
+    (entry / "timestamp.txt").write_text("2026-12-01 12:00:00.000000 UTC")
+    for path in (entry, *entry.iterdir()):
+        path.chmod(0o777)  # a student's umask of 0: nbgrader's copytree carries it over
+    result = Formgrader(lab).press(SAFE, "collect")
+    assert result["success"] is True, result
+    collected = course.path("submitted", SAFE, "root").parent
+    modes = {p.name: oct(stat.S_IMODE(p.stat().st_mode)) for p in (collected, *collected.iterdir())}
+    assert modes == {
+        SAFE: "0o700",
+        f"{SAFE}.ipynb": "0o600",
+        "timestamp.txt": "0o600",
+    }, modes
