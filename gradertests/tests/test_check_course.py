@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import stat
 import struct
 import subprocess
 import tempfile
@@ -177,3 +178,27 @@ def test_access_is_what_the_kernel_grants_the_account_modes_and_acls_alike(peopl
             writes = run_as(student, ["/usr/bin/test", "-w", path]).returncode == 0
             assert (Access.READ in computed, Access.WRITE in computed) == (reads, writes), name
         assert reads is False and writes is False  # the last case: masked
+
+
+def test_the_staff_only_pass_fixes_what_staff_own_and_names_what_it_cannot(people, kit_python):
+    student, _, staff = people
+    with scratch_folder() as base:
+        course, _ = _course(base, staff)
+        mine = course / "submitted" / student / "01"
+        mine.mkdir(parents=True)
+        (mine / "01.ipynb").write_text("{}")
+        theirs = course / "grades.csv"
+        theirs.write_text("a grade")
+        subprocess.run(["chown", "-R", staff, str(course / "submitted")], check=True)
+        subprocess.run(["chown", student, str(theirs)], check=True)
+        for path in (mine, mine / "01.ipynb", theirs):
+            path.chmod(0o777)
+        script = "import sys; from gradertests.course.permissions import make_staff_only; "
+        script += "print('\\n'.join(make_staff_only(sys.argv[1])))"
+        said = run_as(staff, [kit_python, "-c", script, course])
+        assert said.returncode == 0, said.stderr
+        assert [line for line in said.stdout.splitlines() if line] == [
+            f"{theirs}: owned by {student}, mode 0o777; it should be 0o600"
+        ]
+        modes = {p: stat.S_IMODE(p.stat().st_mode) for p in (mine, mine / "01.ipynb", theirs)}
+        assert modes == {mine: 0o700, mine / "01.ipynb": 0o600, theirs: 0o777}
