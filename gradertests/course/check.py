@@ -203,7 +203,9 @@ def granted(account: Account, path: Path, found: os.stat_result | None = None) -
     return access
 
 
-def _may_rename(account: Account, parent: os.stat_result, parent_access: Access, entry) -> bool:
+def _may_rename(
+    account: Account, parent: os.stat_result, parent_access: Access, entry: os.stat_result
+) -> bool:
     """Whether a parent folder lets ``account`` rename (so replace) an entry in it."""
     if Access.WRITE | Access.SEARCH not in parent_access:
         return False
@@ -216,22 +218,19 @@ def _may_rename(account: Account, parent: os.stat_result, parent_access: Access,
 _ANY = Access.SEARCH | Access.READ | Access.WRITE | Access.RENAME
 
 
-def allowed(
-    path: Path, found: os.stat_result, account: Account, exchange: Path | None
-) -> tuple[Access, str]:
-    """What the exchange allows ``account`` at ``path``, and the rule's name.
+def allowed(path: Path, found: os.stat_result, exchange: Path | None) -> tuple[Access, str]:
+    """What the exchange allows a student at ``path`` (``found`` is its lstat), and the rule.
 
     ``exchange`` is the exchange root (the course's folder is its child); for a path that is
     not in the course's exchange folder, only search is allowed.
 
     Examples
     --------
-    >>> alice = Account("alice", 1001, frozenset({1001}))
     >>> folder = os.stat("/")
     >>> ex = Path("/srv/exchange")
     >>> places = ["/srv/exchange/c/inbound", "/srv/exchange/c/feedback", "/srv/course/solutions"]
     >>> for where in places:
-    ...     access, rule = allowed(Path(where), folder, alice, ex)
+    ...     access, rule = allowed(Path(where), folder, ex)
     ...     print(f"{where}: {access} ({rule})")
     /srv/exchange/c/inbound: search, write (inbound: create a submission, not list)
     /srv/exchange/c/feedback: search (feedback: search only, not list)
@@ -242,13 +241,13 @@ def allowed(
         extra = Access.WRITE if sticky else Access.NONE
         return Access.SEARCH | Access.READ | extra, "exchange root: search, list; create if sticky"
     parts = path.relative_to(exchange).parts if exchange and exchange in path.parents else ()
-    return _in_exchange(parts[1:], found, account) if parts else (Access.SEARCH, _COURSE)
+    return _in_exchange(parts[1:], found) if parts else (Access.SEARCH, _COURSE)
 
 
 _COURSE = "the course is staff-only"
 
 
-def _in_exchange(parts: tuple[str, ...], found: os.stat_result, account: Account):
+def _in_exchange(parts: tuple[str, ...], found: os.stat_result) -> tuple[Access, str]:
     """The rule for a path ``<exchange>/<course>/<parts...>``."""
     folder = stat.S_ISDIR(found.st_mode)
     if not parts:
@@ -288,7 +287,7 @@ class _Walk:
     findings: list[Finding] = field(default_factory=list)
     unchecked: list[str] = field(default_factory=list)
     shown: dict[Path, Finding] = field(default_factory=dict)
-    reached: dict[Path, tuple[Access | None, os.stat_result]] = field(default_factory=dict)
+    reached: dict[Path, tuple[Access | None, os.stat_result | None]] = field(default_factory=dict)
     tops: set[Path] = field(default_factory=set)
 
     def judge(self, path: Path, found: os.stat_result) -> None:
@@ -296,7 +295,7 @@ class _Walk:
         access = self.access(path, found)
         if access is None or access & ~Access.SEARCH == Access.NONE:
             return
-        rule_access, rule = allowed(path, found, self.account, self.exchange)
+        rule_access, rule = allowed(path, found, self.exchange)
         if self.owns_entry(path):
             rule_access, rule = _ANY, "inbound: her own submission"
         excess = access & ~rule_access
@@ -328,7 +327,12 @@ class _Walk:
         rename when its parent allows it.
         """
         if path not in self.reached:
-            found = path.lstat()
+            try:
+                found = path.lstat()
+            except OSError as error:  # staff cannot search the folder it is in
+                self.unchecked.append(f"{path}: {error.strerror}")
+                self.reached[path] = (None, None)
+                return None
             own: Access | None = granted(self.account, path, found)
             if path != path.parent:
                 above = self.reach(path.parent)
@@ -381,14 +385,18 @@ def _entries(walk: _Walk, top: Path, skip: set[Path]) -> Iterator[tuple[Path, os
         dirs.sort()
         for name in list(dirs):
             path = here / name
-            if path not in skip:
-                yield path, path.lstat()
             access = walk.reach(path)
+            found = walk.reached[path][1]
+            if path not in skip and found is not None:
+                yield path, found
             below = access is not None and Access.SEARCH in access and not walk.owns_entry(path)
             if path in skip or not below:
                 dirs.remove(name)  # nothing below it is reachable (or it has its own walk)
         for name in sorted(files):
-            yield here / name, (here / name).lstat()
+            walk.reach(here / name)
+            found = walk.reached[here / name][1]
+            if found is not None:
+                yield here / name, found
 
 
 def check_course(course_root: Path, account: Account, config: Config | None = None) -> _Walk:
