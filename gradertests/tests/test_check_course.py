@@ -141,6 +141,11 @@ def test_a_classmates_entry_in_an_inbound_without_the_sticky_bit_is_refused(peop
         assert [line for line in _refused(said) if str(theirs) in line and "rename" in line]
         assert not [line for line in _refused(said) if f"{student}+01" in line]  # her own
 
+        theirs.chmod(0o711)  # she may search it, staff may not list it: nothing is vouched for
+        status, said = _check(kit_python, course, student, staff)
+        assert status == 1, said
+        assert f"NOT CHECKED {theirs}: Permission denied" in said, said
+
 
 def _acl(entries: list[tuple[int, int, int]]) -> bytes:
     return struct.pack("<I", 2) + b"".join(struct.pack("<HHI", *entry) for entry in entries)
