@@ -3,11 +3,14 @@
 ``make collect``, ``make grade`` and ``make release-feedback`` write the course's private
 records: ``submitted/``, ``autograded/``, ``feedback/``, ``reports/``, the gradebook (the
 SQLite file that ``c.CourseDirectory.db_url`` names, with its journal) and ``grades.csv``
-(:func:`staff_paths`). Each command runs under the umask of :class:`StaffModes` and ends
-with :func:`make_staff_only`, a pass over those paths that gives every entry the staff
-modes. The pass is needed as well as the umask: nbgrader sets some modes itself
-(``nbgrader collect`` copies, with ``shutil.copytree``, the modes of the student's inbound
-entry, so a submission is ``0777`` when she submitted with a umask of 0).
+(:func:`staff_paths`). Each command starts with :func:`prepare_staff_only` (the record
+folders made with the staff modes, so nothing written in them is reachable by others) and
+ends with :func:`make_staff_only`, a pass over those paths that gives every entry the
+staff modes; ``make collect`` and ``make release-feedback`` also run nbgrader under the
+staff umask (``make grade`` cannot: its sandboxed children, an unprivileged uid of their
+own, read what the grader writes for them). The pass is needed as well: nbgrader sets some
+modes itself (``nbgrader collect`` copies, with ``shutil.copytree``, the modes of the
+student's inbound entry, so a submission is ``0777`` when she submitted with a umask of 0).
 
 - No staff group (``c.GraspkitCourse.staff_group`` empty): folders ``0700``, files ``0600``,
   umask ``077``: the owner only.
@@ -39,7 +42,16 @@ from traitlets.config import Config
 
 from gradertests.course.config import GraspkitCourse, configured, gradebook_url, load_config
 
-__all__ = ["StaffModes", "gradebook_file", "make_staff_only", "staff_modes", "staff_paths"]
+__all__ = [
+    "StaffModes",
+    "gradebook_file",
+    "make_staff_only",
+    "prepare_staff_only",
+    "record_folders",
+    "say_problems",
+    "staff_modes",
+    "staff_paths",
+]
 
 
 @dataclass(frozen=True)
@@ -117,6 +129,26 @@ def gradebook_file(url: str) -> Path | None:
     return Path(parsed.database)
 
 
+def record_folders(course_root: Path, config: Config) -> list[Path]:
+    """The folders of the course's records: nbgrader's three, and the class reports.
+
+    Examples
+    --------
+    >>> [p.name for p in record_folders(Path("/srv/course"), Config())]
+    ['submitted', 'autograded', 'feedback', 'reports']
+    """
+    from nbgrader.coursedir import CourseDirectory
+
+    root = Path(course_root)
+    coursedir = CourseDirectory(config=config, root=str(root))
+    folders = [
+        coursedir.submitted_directory,
+        coursedir.autograded_directory,
+        coursedir.feedback_directory,
+    ]
+    return [root / folder for folder in folders] + [root / "reports"]
+
+
 def staff_paths(course_root: Path, config: Config) -> list[Path]:
     """The course's private records: what the staff commands write.
 
@@ -129,16 +161,8 @@ def staff_paths(course_root: Path, config: Config) -> list[Path]:
      '/srv/course/gradebook.db-journal', '/srv/course/gradebook.db-wal',
      '/srv/course/gradebook.db-shm']
     """
-    from nbgrader.coursedir import CourseDirectory
-
     root = Path(course_root)
-    coursedir = CourseDirectory(config=config, root=str(root))
-    folders = [
-        coursedir.submitted_directory,
-        coursedir.autograded_directory,
-        coursedir.feedback_directory,
-    ]
-    paths = [root / folder for folder in folders] + [root / "reports", root / "grades.csv"]
+    paths = [*record_folders(root, config), root / "grades.csv"]
     database = gradebook_file(gradebook_url(config, root))
     if database is not None:  # SQLite's journals take the database's mode
         paths += [database.with_name(database.name + end) for end in ("", "-journal", "-wal")]
@@ -199,6 +223,23 @@ def make_staff_only(course_root: Path, config: Config | None = None) -> list[str
     return problems
 
 
+def prepare_staff_only(course_root: Path, config: Config | None = None) -> list[str]:
+    """Before a staff command: the record folders made (with the staff modes), then the pass.
+
+    Whatever the command then writes inside ``submitted/``, ``autograded/``, ``feedback/``
+    and ``reports/`` is out of others' reach from the start, even where the command cannot
+    run under the staff umask (``make grade``: its sandboxed children, an unprivileged uid
+    of their own, read what the grader writes for them).
+    """
+    config = load_config(course_root) if config is None else config
+    modes = staff_modes(config)
+    for folder in record_folders(course_root, config):
+        if not folder.exists():
+            folder.mkdir(parents=True)
+            folder.chmod(modes.folder)
+    return make_staff_only(course_root, config)
+
+
 def say_problems(problems: list[str], stream=sys.stderr) -> None:
     """Tell staff which entries stayed readable by others than staff."""
     if problems:
@@ -222,6 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     course = Course(args.course)
     config = load_config(course.root)
+    say_problems(prepare_staff_only(course.root, config))
     os.umask(staff_modes(config).umask)
     nbgrader = str(Path(sys.executable).parent / "nbgrader")
     status = subprocess.run(

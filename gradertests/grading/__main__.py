@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
 from gradertests.course.config import load_config
-from gradertests.course.permissions import staff_modes
+from gradertests.course.permissions import prepare_staff_only, say_problems
 from gradertests.grading.grader import NotIsolated, grade
 from gradertests.grading.limits import add_flags, from_config, from_flags
 
@@ -44,7 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; the exit status reports grader failures only."""
     args = _parser().parse_args(argv)
     config = load_config(args.course)
-    os.umask(staff_modes(config).umask)  # what the run writes is staff-only from the start
+    # The record folders staff-only before the run (not a umask: the sandbox's children,
+    # a uid of their own, read what the grader writes for them); the run ends with the pass.
+    say_problems(prepare_staff_only(args.course, config))
     limits = from_flags(args, from_config(config))
     try:
         records = grade(
