@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from gradertests.course.config import load_config
+from gradertests.course.permissions import prepare_staff_only, say_problems
 from gradertests.grading.grader import NotIsolated, grade
 from gradertests.grading.limits import add_flags, from_config, from_flags
 
@@ -41,7 +42,11 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; the exit status reports grader failures only."""
     args = _parser().parse_args(argv)
-    limits = from_flags(args, from_config(load_config(args.course)))
+    config = load_config(args.course)
+    # The record folders staff-only before the run (not a umask: the sandbox's children,
+    # a uid of their own, read what the grader writes for them); the run ends with the pass.
+    say_problems(prepare_staff_only(args.course, config))
+    limits = from_flags(args, from_config(config))
     try:
         records = grade(
             args.course,
