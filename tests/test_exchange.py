@@ -275,8 +275,8 @@ def test_collect_gives_copies_to_a_staff_group_and_refuses_an_unknown_one(releas
     folder = released / "submitted" / ME / ID
     parts = [folder.parent, folder, *folder.rglob("*")]
     assert {(stat.S_IMODE(p.stat().st_mode), p.group()) for p in parts} == {
-        (0o750, "daemon"),
-        (0o640, "daemon"),
+        (0o2770, "daemon"),
+        (0o660, "daemon"),
     }
 
 
@@ -510,3 +510,14 @@ def test_the_logger_is_quiet_about_nothing_refused(released, caplog):
     with caplog.at_level(logging.INFO):
         _collect(released)
     assert "REFUSED" not in caplog.text and "Collecting submission" in caplog.text
+
+
+def test_collect_takes_the_courses_staff_group_unless_given_its_own():
+    from traitlets.config import Config
+
+    course = Config({"GraspkitCourse": {"staff_group": "graspkit-staff"}})
+    args = {"coursedir": CourseDirectory(), "authenticator": Authenticator()}
+    assert SafeCollect(config=course, **args).staff_group == "graspkit-staff"
+    assert SafeCollect(config=Config(), **args).staff_group == ""
+    course.SafeCollect.staff_group = "other"
+    assert SafeCollect(config=course, **args).staff_group == "other"

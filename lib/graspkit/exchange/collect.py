@@ -20,8 +20,9 @@ into a hidden folder beside ``submitted/<student>/<assignment>`` and moved in pl
 once all of it passed. When a student's newest entry is refused, her newest earlier one
 that passes (and is newer than what was collected before) is taken. Copies get
 staff-only modes (folders ``0700``, files ``0600``; with :attr:`SafeCollect.staff_group`,
-that group and ``0750``/``0640``). After every acceptable entry is collected, a collect
-that refused any ends with an error listing them and exits non-zero
+that group and ``2770``/``0660``, as the course's staff-only records). After every
+acceptable entry is collected, a collect that refused any ends with an error listing
+them and exits non-zero
 (:attr:`SafeCollect.fail_on_refusal`). The owner is always checked:
 ``CollectApp.check_owner`` is not read.
 """
@@ -40,7 +41,7 @@ from pathlib import Path
 from nbgrader.api import Gradebook, MissingEntry
 from nbgrader.exchange.default import ExchangeCollect
 from nbgrader.utils import parse_utc
-from traitlets import Bool, Float, Integer, Unicode
+from traitlets import Bool, Float, Integer, Unicode, default
 
 from .entry import Limits, copy_entry, student_uid
 from .folders import COURSE_MODE, INBOUND_MODE, UnsafeFolder, check_folder
@@ -75,11 +76,15 @@ class SafeCollect(ExchangeCollect):
         "when the exchange is on a network filesystem whose clock differs.",
     ).tag(config=True)
     staff_group = Unicode(
-        "",
-        help="A unix group of staff that may read collected submissions (folders 0750, "
-        "files 0640, or 0770/0660 with CourseDirectory.groupshared); none: owner only "
-        "(0700/0600).",
+        help="The unix group of staff that reads and writes collected submissions (folders "
+        "2770, files 0660); empty: the owner's only (0700/0600). Default: the course's "
+        "c.GraspkitCourse.staff_group, the one place a course names its staff group.",
     ).tag(config=True)
+
+    @default("staff_group")
+    def _course_staff_group(self) -> str:
+        return self.config.get("GraspkitCourse", {}).get("staff_group", "")
+
     fail_on_refusal = Bool(
         True,
         help="End a collect that refused an entry with an error (exit status 1), after "
@@ -258,8 +263,7 @@ class SafeCollect(ExchangeCollect):
             gid = grp.getgrnam(self.staff_group).gr_gid
         except KeyError:
             self.fail(f"SafeCollect.staff_group: no unix group named {self.staff_group!r}")
-        shared = 0o020 if self.coursedir.groupshared else 0
-        return 0o750 | shared, 0o640 | shared, gid
+        return 0o2770, 0o660, gid
 
     def _set_modes(self, staged: Path) -> None:
         folder_mode, file_mode, gid = self._modes()
