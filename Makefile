@@ -11,6 +11,14 @@ COURSE ?= $(CURDIR)
 # make lab: the students' folder (fetched assignments land here); LAB_DIR=solutions for staff.
 LAB_DIR ?= work
 LAB_MODE ?= $(if $(filter solutions solutions/,$(LAB_DIR)),staff,student)
+# make wheel: the student library, dist/graspkit-<version>-py3-none-any.whl (DIST=... elsewhere).
+DIST ?= dist
+# make student-env: the shared, read-only student environment of a course server, in
+# STUDENT_ENV, a venv of STUDENT_PYTHON (a Python every user may run), for the exchange
+# COURSE_EXCHANGE (default: the course's c.Exchange.root).
+STUDENT_ENV ?= /opt/graspkit-student
+STUDENT_PYTHON ?= /usr/bin/python3
+COURSE_EXCHANGE ?=
 # ID=<assignment id>: the assignment of publish, collect and release-feedback; for
 # release and demo, only that one (default: all).
 ID ?=
@@ -18,12 +26,15 @@ ID ?=
 NBGRADER := PATH="$(CURDIR)/$(VENV)/bin:$$PATH" PYTHONPATH=$(CURDIR) $(VENV)/bin/nbgrader
 
 .PHONY: help venv lock release demo test lint lab lectures grade gradescope bench clean \
-	publish collect release-feedback need-id
+	publish collect release-feedback need-id wheel student-env
 
 help:
 	@echo "make demo     release the notebooks, grade the sample class, print the scores"
 	@echo "make test     the whole suite: ruff, doctests, tests/, gradertests"
 	@echo "make lab      JupyterLab for students in work/ (LAB_DIR=solutions: staff, every tool)"
+	@echo "make wheel    dist/graspkit-<version>-py3-none-any.whl: what a student installs"
+	@echo "make student-env STUDENT_ENV=/opt/graspkit-student COURSE_EXCHANGE=/srv/nbgrader/exchange"
+	@echo "              a shared, read-only student environment on a course server"
 	@echo "make release  regenerate notebooks/ from solutions/ with nbgrader (ID=... for one)"
 	@echo "make publish ID=...          put a release in the exchange for students to fetch"
 	@echo "make collect ID=...          take the students' submissions from the exchange"
@@ -70,6 +81,13 @@ test: lint
 
 lab: $(STAMP)
 	$(PY) -m gradertests.course.lab --mode $(LAB_MODE) $(LAB_DIR) -- $(LAB_ARGS)
+
+wheel: $(STAMP)
+	$(PY) -m gradertests.course.student_env wheel --dist $(DIST)
+
+student-env: $(STAMP)
+	$(PY) -m gradertests.course.student_env env --dist $(DIST) --prefix $(STUDENT_ENV) \
+		--python $(STUDENT_PYTHON) $(if $(COURSE_EXCHANGE),--exchange $(COURSE_EXCHANGE))
 
 need-id:
 	@test -n "$(ID)" || { echo "say which assignment: ID=<assignment id>, e.g. ID=01_convex_optimization"; exit 2; }

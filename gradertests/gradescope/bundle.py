@@ -54,10 +54,10 @@ FILES = ("pyproject.toml", "constraints.txt", "unneeded.txt", "README.md", "nbgr
 TREES = ("lib/graspkit", "gradertests")
 #: Parts of ``gradertests/`` that grading never loads (no process of a graded
 #: ``run_autograder`` imports them): the tests, benchmarks and fixtures, and the course
-#: tools of ``make demo``, ``lab``, ``lectures`` and ``publish`` with the submission
-#: builder they share with the tests, and the lecture site's template. ``course/release.py``
-#: stays: the engine runs ``nbgrader generate_assignment``, whose steps include its
-#: ``TagVisibleTests``.
+#: tools of ``make demo``, ``lab``, ``student-env``, ``lectures`` and ``publish`` with the
+#: submission builder they share with the tests, and the lecture site's template.
+#: ``course/release.py`` stays: the engine runs ``nbgrader generate_assignment``, whose
+#: steps include its ``TagVisibleTests``.
 LEFT_OUT = tuple(
     PurePosixPath(p)
     for p in (
@@ -66,6 +66,7 @@ LEFT_OUT = tuple(
         "gradertests/fixtures",
         "gradertests/course/demo.py",
         "gradertests/course/lab.py",
+        "gradertests/course/student_env.py",
         "gradertests/course/lectures.py",
         "gradertests/course/publish.py",
         "gradertests/course/submissions.py",

@@ -258,7 +258,7 @@ def test_the_archive_leaves_out_what_grading_never_imports(archive):
         "gradertests/templates/graspkit_lecture/",
     ):
         assert not [n for n in names if n.startswith(folder)], folder
-    for tool in ("demo", "lab", "lectures", "publish", "submissions"):
+    for tool in ("demo", "lab", "lectures", "publish", "student_env", "submissions"):
         assert f"gradertests/course/{tool}.py" not in names, tool
     # The engine runs nbgrader generate_assignment, whose steps include release's TagVisibleTests.
     assert "gradertests/course/release.py" in names
