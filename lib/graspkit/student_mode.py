@@ -88,7 +88,9 @@ def write_tool_settings(folder: str | Path, staff_tools: bool = False) -> Path:
         ``False`` (student mode): the staff plugins are disabled and locked (what
         ``jupyter labextension disable`` and ``jupyter labextension lock`` write) and
         their server extensions disabled (what ``jupyter server extension disable``
-        writes). ``True``: nothing is disabled.
+        writes). ``True`` (staff mode): they are enabled, as ``jupyter labextension
+        enable`` and ``jupyter server extension enable`` write it, so this folder wins
+        over a folder behind it on the config path that turns them off.
 
     Returns
     -------
@@ -105,6 +107,10 @@ def write_tool_settings(folder: str | Path, staff_tools: bool = False) -> Path:
     >>> server = json.loads((folder / "jupyter_server_config.d" / SERVER_SETTINGS).read_text())
     >>> server["ServerApp"]["jpserver_extensions"]["nbgrader.server_extensions.formgrader"]
     False
+    >>> page = json.loads((write_tool_settings(folder, staff_tools=True) / "labconfig" /
+    ...     "page_config.json").read_text())
+    >>> page["disabledExtensions"]["@jupyter/nbgrader:formgrader"], page["lockedExtensions"]
+    (False, {})
     >>> write_tool_settings(folder, staff_tools="yes")
     Traceback (most recent call last):
     ...
@@ -113,12 +119,13 @@ def write_tool_settings(folder: str | Path, staff_tools: bool = False) -> Path:
     if not isinstance(staff_tools, bool):
         raise TypeError(f"staff_tools: expected a bool, got {staff_tools!r}")
     folder = Path(folder)
-    plugins = {} if staff_tools else dict.fromkeys(STAFF_LAB_PLUGINS, True)
+    disabled = dict.fromkeys(STAFF_LAB_PLUGINS, not staff_tools)
+    locked = {} if staff_tools else disabled
     _write_json(
         folder / "labconfig" / "page_config.json",
-        {"disabledExtensions": plugins, "lockedExtensions": plugins},
+        {"disabledExtensions": disabled, "lockedExtensions": locked},
     )
-    extensions = {} if staff_tools else dict.fromkeys(STAFF_SERVER_EXTENSIONS, False)
+    extensions = dict.fromkeys(STAFF_SERVER_EXTENSIONS, staff_tools)
     _write_json(
         folder / "jupyter_server_config.d" / SERVER_SETTINGS,
         {"ServerApp": {"jpserver_extensions": extensions}},
