@@ -11,20 +11,32 @@ traverse), and then:
   for a student;
 - a real unix student, with nothing but that environment and its baked config, fetches
   an assignment that staff released, writes a working answer, validates it and submits;
-- the environment's JupyterLab lists nbgrader's staff tools as disabled.
+- the environment's JupyterLab lists nbgrader's staff tools as disabled (and the kit's
+  own venv, without the student mode, as enabled: the listings are read right);
+- the student's JupyterLab, started as plain ``<env>/bin/jupyter lab`` (the server) and
+  as ``graspkit-lab`` (the wheel on a laptop), lists the released assignment and serves
+  no Formgrader.
 
-Each search is also run on a planted tree, to prove that it finds what it looks for.
+The search for the answer key (``answer_key.py``) is proven on planted trees in
+``test_answer_key.py``.
 """
 
 from __future__ import annotations
 
-import hashlib
+import contextlib
 import json
 import os
 import re
+import secrets
 import shutil
+import signal
+import socket
 import subprocess
+import sys
 import tempfile
+import time
+import urllib.error
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -33,114 +45,12 @@ import pytest
 
 from gradertests.course.layout import REPO_ROOT, Course, notebook_path
 from gradertests.course.student_env import wheel_name
+from gradertests.tests.answer_key import answer_lines, key_files, leaks, published_files
 from gradertests.tests.unix_users import home_of, run_as, system_python, unavailable, unix_user
-from graspkit.student_mode import STAFF_LAB_PLUGINS, STAFF_SERVER_EXTENSIONS, write_tool_settings
+from graspkit.student_mode import STAFF_LAB_PLUGINS, STAFF_SERVER_EXTENSIONS
 
 ONE = "01_convex_optimization"
-MARKERS = (b"### BEGIN SOLUTION", b"### END SOLUTION", b"### BEGIN HIDDEN TESTS")
-#: A line shorter than this is too common to tell an answer (``return x``).
-DISTINCTIVE = 24
-#: Files bigger than this are compiled code, fonts or bundles, searched for markers only.
-LINE_SEARCH_LIMIT = 4 << 20
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
-
-# ---------------------------------------------------------------------------------------
-# The answer key, and the search for it
-
-
-def _regions(source: str, begin: str, end: str) -> Iterator[str]:
-    inside = False
-    for line in source.splitlines():
-        if line.strip() == begin:
-            inside = True
-        elif line.strip() == end:
-            inside = False
-        elif inside:
-            yield line
-
-
-def _secret_lines(cell) -> Iterator[str]:
-    """The lines of a cell that the release does not hand out."""
-    yield from _regions(cell.source, "### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS")
-    if cell.metadata.get("nbgrader", {}).get("solution"):
-        if "### BEGIN SOLUTION" in cell.source:
-            yield from _regions(cell.source, "### BEGIN SOLUTION", "### END SOLUTION")
-        else:
-            yield from cell.source.splitlines()
-
-
-def _normal(line: str) -> str:
-    """A line with its indentation and a notebook's JSON quoting taken off."""
-    line = line.strip().removesuffix(",").removesuffix('"').removesuffix("\\n")
-    return line.removeprefix('"').strip()
-
-
-def answer_lines(solutions: Path = REPO_ROOT / "solutions") -> set[str]:
-    """The distinctive lines of every solution region and hidden test of ``solutions/``.
-
-    A line that the release notebook of the assignment holds too is no secret (a
-    signature, a comment repeated in the instructions) and is left out.
-    """
-    lines = set()
-    for path in sorted(Path(solutions).glob("*/*.ipynb")):
-        release = notebook_path(REPO_ROOT / "notebooks", path.parent.name)
-        public = (
-            {_normal(x) for x in release.read_text().splitlines()} if release.exists() else set()
-        )
-        for cell in nbformat.read(path, as_version=4).cells:
-            for line in map(_normal, _secret_lines(cell)):
-                if len(line) >= DISTINCTIVE and line not in public:
-                    lines.add(line)
-    return lines
-
-
-def key_files() -> dict[str, str]:
-    """{sha256: path} of every file of ``solutions/`` and ``gradertests/`` (not tiny ones)."""
-    found = {}
-    for tree in ("solutions", "gradertests"):
-        for path in (REPO_ROOT / tree).rglob("*"):
-            if path.is_file() and not path.is_symlink() and "__pycache__" not in path.parts:
-                data = path.read_bytes()
-                if len(data) >= 200:
-                    found[hashlib.sha256(data).hexdigest()] = str(path.relative_to(REPO_ROOT))
-    return found
-
-
-def _installed_by(tree: Path, distribution: str) -> set[Path]:
-    """The files a distribution's ``RECORD`` lists, in the environment ``tree``."""
-    found = set()
-    for record in tree.glob(f"lib/python3*/site-packages/{distribution}-*.dist-info/RECORD"):
-        site = record.parent.parent
-        for row in record.read_text().splitlines():
-            found.add((site / row.split(",")[0]).resolve())
-    return found
-
-
-def leaks(tree: Path, lines: set[str], keys: dict[str, str], markers_allowed: set[Path]) -> list:
-    """Every place in ``tree`` that holds a piece of the answer key, as readable strings.
-
-    Symbolic links are not followed (a venv's ``lib64`` is one). ``markers_allowed`` are
-    the files that may name nbgrader's markers (nbgrader's own code and documentation).
-    """
-    found = []
-    for folder, dirs, files in os.walk(tree):
-        where = Path(folder)
-        found += [f"a folder {where / d}" for d in dirs if d == "gradertests"]
-        for name in files:
-            path = where / name
-            if path.is_symlink() or not path.is_file():
-                continue
-            data = path.read_bytes()
-            if hashlib.sha256(data).hexdigest() in keys:
-                found.append(f"{path} is {keys[hashlib.sha256(data).hexdigest()]}")
-            if path.resolve() not in markers_allowed and any(m in data for m in MARKERS):
-                found.append(f"{path} holds nbgrader's solution markers")
-            if len(data) <= LINE_SEARCH_LIMIT:
-                text = data.decode("utf-8", errors="ignore")
-                hits = {_normal(x) for x in text.splitlines()} & lines
-                found += [f"{path} holds the answer line {hit!r}" for hit in sorted(hits)[:3]]
-    return found
-
 
 # ---------------------------------------------------------------------------------------
 # The environment, built once
@@ -205,41 +115,10 @@ def test_the_wheel_holds_the_library_only(server):
     assert b"graspkit-lab = graspkit.student_mode:main" in entry_points
 
 
-def test_the_search_finds_every_kind_of_leak(tmp_path):
-    lines = answer_lines()
-    keys = key_files()
-    assert len(lines) > 100, "too few answer lines to search for"
-    one = sorted(lines)[len(lines) // 2]
-    planted = tmp_path / "env"
-    (planted / "lib" / "gradertests").mkdir(parents=True)
-    (planted / "answer.py").write_text(f"def f():\n        {one}\n")
-    notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(f"    {one}\n")])
-    nbformat.write(notebook, planted / "copy.ipynb")
-    (planted / "notes.txt").write_text("### BEGIN HIDDEN TESTS\n")
-    shutil.copy(REPO_ROOT / "gradertests" / "harness.py", planted / "renamed.py")
-    found = "\n".join(leaks(planted, lines, keys, set()))
-    for expected in (
-        "a folder",
-        "answer.py holds the answer line",
-        "copy.ipynb holds the answer",
-        "notes.txt holds nbgrader's solution markers",
-        "renamed.py is gradertests/harness.py",
-    ):
-        assert expected in found, found
-    clean = tmp_path / "clean"
-    clean.mkdir()
-    (clean / "fine.py").write_text(
-        "import numpy as np\nx = np.zeros(3)  # an ordinary line of code\n"
-    )
-    nbformat.write(nbformat.read(notebook_path(REPO_ROOT / "notebooks", ONE), 4), clean / "r.ipynb")
-    assert leaks(clean, lines, keys, set()) == []
-
-
 def test_nothing_installed_holds_an_answer(server):
     env = server / "env"
-    allowed = _installed_by(env, "nbgrader")
-    assert allowed, "nbgrader's RECORD was not found"
-    found = leaks(env, answer_lines(), key_files(), allowed)
+    assert "nbgrader" in {d for d, _ in published_files(env).values()}
+    found = leaks(env, answer_lines(), key_files())
     assert found == [], "\n".join(found[:20])
 
 
@@ -262,7 +141,7 @@ def _answers(assignment: str) -> dict[str, str]:
     answers = {}
     for cell in solution.cells:
         meta = cell.metadata.get("nbgrader", {})
-        if meta.get("solution") and cell.cell_type == "code":
+        if meta.get("solution"):  # code, and the written answers graded by hand
             kept = [
                 x
                 for x in cell.source.splitlines()
@@ -337,13 +216,21 @@ def test_a_student_fetches_works_validates_and_submits(server, student, publishe
 
 
 def _listed(jupyter: Path, user: str, env: dict | None = None) -> dict[str, str]:
-    """{extension or plugin: 'enabled' | 'disabled'} of a Jupyter's own listings."""
+    """{extension or plugin: 'enabled' | 'disabled'} of a Jupyter's own listings.
+
+    ``jupyter server extension list`` lists each config folder's settings, in the order
+    of Jupyter's config path: the first one listed is the one the server applies.
+    """
     state = {}
     server = run_as(user, [jupyter, "server", "extension", "list"], env=env)
     for line in ANSI.sub("", server.stdout + server.stderr).splitlines():
         words = line.split()
-        if len(words) == 2 and words[0] in STAFF_SERVER_EXTENSIONS:
-            state[words[0]] = words[1]
+        if (
+            len(words) == 2
+            and words[0] in STAFF_SERVER_EXTENSIONS
+            and words[1] in ("enabled", "disabled")
+        ):
+            state.setdefault(words[0], words[1])  # the first config dir listed wins
     lab = run_as(user, [jupyter, "labextension", "list"], env=env)
     text = ANSI.sub("", lab.stdout + lab.stderr)
     disabled = text.split("Disabled extensions:")[1] if "Disabled extensions:" in text else ""
@@ -354,17 +241,94 @@ def _listed(jupyter: Path, user: str, env: dict | None = None) -> dict[str, str]
     return state
 
 
-def test_the_environment_has_the_staff_tools_off(server, student):
+def test_the_environment_has_the_staff_tools_off(server, student, tmp_path):
     jupyter = server / "env" / "bin" / "jupyter"
     state = _listed(jupyter, student)
     assert state == {
         **dict.fromkeys(STAFF_SERVER_EXTENSIONS, "disabled"),
         **dict.fromkeys(STAFF_LAB_PLUGINS, "disabled, locked"),
     }
-    # the same listing, with staff-mode settings first on the config path, sees them on
-    staff = server / f"staff-mode-{student}"
-    write_tool_settings(staff, staff_tools=True)
-    subprocess.run(["chmod", "-R", "a+rX", staff], check=True)
-    state = _listed(jupyter, student, env={"JUPYTER_CONFIG_PATH": str(staff)})
-    assert set(state.values()) <= {"enabled", "enabled, locked"}, state
-    assert set(state) == {*STAFF_SERVER_EXTENSIONS, *STAFF_LAB_PLUGINS}
+    # The same listings of an environment without the student mode (the kit's own venv,
+    # as root with an empty home) see them on: the listings are read right.
+    empty = tmp_path / "home"
+    empty.mkdir()
+    state = _listed(Path(sys.executable).parent / "jupyter", "root", env={"HOME": str(empty)})
+    assert state == dict.fromkeys([*STAFF_SERVER_EXTENSIONS, *STAFF_LAB_PLUGINS], "enabled")
+
+
+@contextlib.contextmanager
+def _lab_as(user: str, argv: list, home: Path) -> Iterator[tuple[str, str]]:
+    """Start ``argv`` (a JupyterLab) as ``user``, in its home; yield (base url, token)."""
+    port, token = _free_port(), "t" + secrets.token_hex(8)
+    argv = [*map(str, argv), "--no-browser", "--ServerApp.ip=127.0.0.1", f"--port={port}"]
+    argv.append(f"--IdentityProvider.token={token}")
+    clean = [f"HOME={home}", "LANG=C.UTF-8", f"PATH={Path(argv[0]).parent}:/usr/bin:/bin"]
+    command = ["runuser", "-u", user, "--", "env", "-i", *clean, *argv]
+    log = tempfile.TemporaryFile()
+    process = subprocess.Popen(
+        command, cwd=home, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+    )
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 180
+        while True:
+            log.seek(0)
+            assert process.poll() is None, f"{argv[0]} exited:\n{log.read().decode()[-3000:]}"
+            assert time.monotonic() < deadline, f"no answer:\n{log.read().decode()[-3000:]}"
+            with contextlib.suppress(OSError):
+                with urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2):
+                    break
+            time.sleep(0.5)
+        yield base, token
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait(timeout=30)
+        log.close()
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _get(url: str) -> tuple[int, str]:
+    try:
+        with urllib.request.urlopen(url, timeout=60) as answer:
+            return answer.status, answer.read().decode()
+    except urllib.error.HTTPError as error:
+        return error.code, ""
+
+
+@pytest.mark.parametrize("launch", ["jupyter lab", "graspkit-lab"])
+def test_the_student_s_jupyterlab_lists_the_course_and_serves_no_staff_tool(
+    server, student, published, launch
+):
+    """On the server, plain ``<env>/bin/jupyter lab``; on a laptop, ``graspkit-lab``."""
+    env_bin = server / "env" / "bin"
+    if launch == "jupyter lab":
+        argv = [env_bin / "jupyter", "lab"]
+    else:  # the wheel's console script, told the exchange on its command line
+        argv = [env_bin / "graspkit-lab", f"--exchange={server / 'exchange'}", "--"]
+    with _lab_as(student, argv, home_of(student)) as (base, token):
+        found = re.search(
+            r'<script id="jupyter-config-data"[^>]*>(.*?)</script>',
+            _get(f"{base}/lab?token={token}")[1],
+            re.S,
+        )
+        page = json.loads(found.group(1))
+        disabled = set(page["disabledExtensions"])
+        assert set(STAFF_LAB_PLUGINS) <= disabled
+        assert set(STAFF_LAB_PLUGINS) <= set(page["lockedExtensions"])
+        assert "@jupyter/nbgrader:assignment-list" not in disabled
+        assert _get(f"{base}/formgrader?token={token}")[0] == 404
+        assert _get(f"{base}/formgrader/api/assignments?token={token}")[0] == 404
+        status, listing = _get(f"{base}/assignments?course_id=graspkit&token={token}")
+        assert status == 200 and json.loads(listing)["success"] is True, listing
+        ids = {a["assignment_id"] for a in json.loads(listing)["value"]}
+        assert ONE in ids, listing
