@@ -49,6 +49,9 @@ from gradertests.tests.answer_key import answer_lines, key_files, leaks, publish
 from gradertests.tests.unix_users import home_of, run_as, system_python, unavailable, unix_user
 from graspkit.student_mode import STAFF_LAB_PLUGINS, STAFF_SERVER_EXTENSIONS
 
+#: One environment per test session: every test of this module on one xdist worker.
+pytestmark = pytest.mark.xdist_group("student_env")
+
 ONE = "01_convex_optimization"
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
@@ -165,17 +168,17 @@ nbformat.write(notebook, sys.argv[2])
 
 
 @pytest.fixture(scope="module")
-def published(server, tmp_path_factory) -> Iterator[Course]:
+def published(server, tmp_path_factory) -> Course:
     """A staff course (closed to students) that published 01 into the server's exchange."""
     from gradertests.course.publish import publish
 
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setenv("GRASPKIT_EXCHANGE", str(server / "exchange"))
-        course = Course.create(tmp_path_factory.mktemp("staff-course"))
-        release = notebook_path(REPO_ROOT / "notebooks", ONE).parent
-        shutil.copytree(release, course.root / "notebooks" / ONE)
-        publish(ONE, course=course.root)
-        yield course
+    course = Course.create(tmp_path_factory.mktemp("staff-course"))
+    with (course.root / "nbgrader_config.py").open("a") as config:  # as on a shared server
+        config.write(f"\nc.Exchange.root = {str(server / 'exchange')!r}\n")
+    release = notebook_path(REPO_ROOT / "notebooks", ONE).parent
+    shutil.copytree(release, course.root / "notebooks" / ONE)
+    publish(ONE, course=course.root)
+    return course
 
 
 def test_a_student_fetches_works_validates_and_submits(server, student, published, tmp_path):
@@ -332,3 +335,53 @@ def test_the_student_s_jupyterlab_lists_the_course_and_serves_no_staff_tool(
         assert status == 200 and json.loads(listing)["success"] is True, listing
         ids = {a["assignment_id"] for a in json.loads(listing)["value"]}
         assert ONE in ids, listing
+
+
+# ---------------------------------------------------------------------------------------
+# What make student-env refuses
+
+
+def test_a_python_some_user_cannot_run_is_refused(tmp_path):
+    from gradertests.course.student_env import check_runnable_by_all
+
+    open_folder = Path(tempfile.mkdtemp(prefix="graspkit-python-"))
+    try:
+        open_folder.chmod(0o755)
+        python = open_folder / "python3"
+        shutil.copy("/usr/bin/env", python)
+        python.chmod(0o755)
+        assert check_runnable_by_all(python) == python.resolve()
+        python.chmod(0o700)
+        with pytest.raises(ValueError, match="every user may run, got .*python3'; pick"):
+            check_runnable_by_all(python)
+        python.chmod(0o755)
+        open_folder.chmod(0o700)  # as pyenv's under /root
+        with pytest.raises(ValueError, match=f"{open_folder} is closed to other users"):
+            check_runnable_by_all(python)
+    finally:
+        shutil.rmtree(open_folder)
+
+
+def test_student_env_replaces_only_an_environment_it_made(tmp_path):
+    from gradertests.course.student_env import STUDENT_MODE_MARK, _clear_previous
+
+    mine = tmp_path / "not-an-env"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("years of work")
+    refused = _make(
+        "student-env",
+        f"STUDENT_ENV={mine}",
+        f"STUDENT_PYTHON={system_python() if system_python().exists() else '/usr/bin/env'}",
+        f"COURSE_EXCHANGE={tmp_path / 'exchange'}",
+        f"DIST={tmp_path / 'dist'}",
+    )
+    assert refused.returncode != 0
+    assert "holds something else; pick another STUDENT_ENV" in refused.stderr, refused.stderr
+    assert (mine / "thesis.tex").read_text() == "years of work"
+
+    made = tmp_path / "env"
+    (made / "etc" / "jupyter").mkdir(parents=True)
+    (made / "pyvenv.cfg").write_text("home = /usr/bin\n")
+    (made / "etc" / "jupyter" / "nbgrader_config.py").write_text(f"# {STUDENT_MODE_MARK}\n")
+    _clear_previous(made)
+    assert not made.exists()
