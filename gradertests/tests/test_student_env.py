@@ -118,6 +118,24 @@ def test_the_wheel_holds_the_library_only(server):
     assert b"graspkit-lab = graspkit.student_mode:main" in entry_points
 
 
+def _build_outputs() -> dict[str, int]:
+    """What an in-tree build writes (``lib/*.egg-info``, ``build/lib``...), with mtimes."""
+    found = {}
+    for pattern in ("lib/**/*", "build/lib*/**/*", "build/bdist*/**/*", "dist/*"):
+        for path in REPO_ROOT.glob(pattern):
+            if "__pycache__" not in path.parts:
+                found[str(path.relative_to(REPO_ROOT))] = path.stat().st_mtime_ns
+    return found
+
+
+def test_make_wheel_writes_nothing_into_the_checkout(tmp_path):
+    before = _build_outputs()
+    built = _make("wheel", f"DIST={tmp_path / 'dist'}")
+    assert built.returncode == 0, built.stderr[-3000:]
+    assert (tmp_path / "dist" / wheel_name()).is_file()
+    assert _build_outputs() == before
+
+
 def test_nothing_installed_holds_an_answer(server):
     env = server / "env"
     assert "nbgrader" in {d for d, _ in published_files(env).values()}
