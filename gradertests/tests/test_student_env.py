@@ -118,6 +118,26 @@ def test_the_wheel_holds_the_library_only(server):
     assert b"graspkit-lab = graspkit.student_mode:main" in entry_points
 
 
+def _distributions(venv: Path) -> set[str]:
+    """The distributions installed in a venv, by their normalized names."""
+    infos = venv.glob("lib/python3*/site-packages/*.dist-info")
+    return {info.name.split("-")[0].lower().replace("_", "-") for info in infos}
+
+
+#: The development extras of pyproject.toml, and what unneeded.txt removes.
+NOT_FOR_STUDENTS = {"pytest", "pytest-xdist", "hypothesis", "ruff", "playwright"}
+NOT_FOR_STUDENTS |= {"django-static-mathjax", "rfc3987-syntax"}
+
+
+def test_the_environment_has_the_runtime_dependencies_only(server):
+    installed = _distributions(server / "env")
+    assert {"graspkit", "jupyterlab", "nbgrader", "cvxpy", "trimesh"} <= installed
+    assert "pip" not in installed
+    assert installed & NOT_FOR_STUDENTS == set()
+    # the same look at the kit's own venv (its dev extras) finds them
+    assert {"pytest", "ruff", "playwright"} <= _distributions(Path(sys.prefix))
+
+
 def _build_outputs() -> dict[str, int]:
     """What an in-tree build writes (``lib/*.egg-info``, ``build/lib``...), with mtimes."""
     found = {}
