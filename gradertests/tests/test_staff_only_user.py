@@ -139,11 +139,6 @@ def test_after_a_round_the_records_are_staff_only_and_check_course_passes(after_
         assert not [line for line in refused if f"{course}/{private}" in line], checked.stdout
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="nbgrader's release_feedback copies a page with the mode of the course's copy "
-    "(0660 now): graspkit.exchange.SafeReleaseFeedback must give the released page its mode",
-)
 def test_the_student_fetches_her_feedback_page(after_a_round):
     server = after_a_round
     exchange = ["--course=graspkit", f"--Exchange.root={server['base'] / 'exchange'}"]
