@@ -23,6 +23,7 @@ from gradertests.course.layout import REPO_ROOT, CellScore, Course, present_assi
 from gradertests.course.submissions import Submission, graded_test_cells, submit_class
 from gradertests.fixtures import class_of
 from gradertests.grading import grade
+from gradertests.tests.student_server import build_student_server
 from gradertests.tests.unix_users import unavailable, user_python
 
 ASSIGNMENTS = present_assignments()
@@ -94,5 +95,24 @@ def kit_python() -> Path:
     try:
         root.chmod(0o755)
         yield user_python(root)
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def student_server() -> Path:
+    """A course server's student side: ``env/`` (``make student-env``), ``exchange/``, ``dist/``.
+
+    Built once per test worker (``student_server.build_student_server``), in a folder of
+    the temporary folder open to all; skips where real users cannot be made. A test that
+    uses the exchange (course id ``graspkit``) leaves it as it found it: empty.
+    """
+    reason = unavailable()
+    if reason:
+        pytest.skip(reason)
+    root = Path(tempfile.mkdtemp(prefix="graspkit-server-"))
+    try:
+        root.chmod(0o755)
+        yield build_student_server(root)
     finally:
         shutil.rmtree(root, ignore_errors=True)

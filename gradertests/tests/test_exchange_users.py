@@ -31,29 +31,13 @@ from pathlib import Path
 
 import pytest
 
+from gradertests.tests.student_scripts import HAND_MADE_ENTRY, fails, ok
 from gradertests.tests.unix_users import home_of, make_user, remove_user, run_as, user_checkout
 
 ID = "01_convex_optimization"
 COURSE_ID = "graspkit"
 #: What the key holds and a student's release does not.
 KEY_MARK = "### BEGIN SOLUTION"
-#: A student's own new entry, made by hand: ``python - ROOT NAME NOTEBOOK SECRET LINK``.
-HAND_MADE_ENTRY = """
-import json, os, secrets, sys
-from datetime import UTC, datetime, timedelta
-root, student, notebook, secret, link = sys.argv[1:]
-stamp = (datetime.now(UTC) + timedelta(seconds=1)).strftime("%Y-%m-%d %H:%M:%S.%f %Z")
-entry = os.path.join(root, "graspkit", "inbound", f"{student}+01_convex_optimization+{stamp}+"
-                     + secrets.token_urlsafe(9))
-os.mkdir(entry)
-target = os.path.join(entry, "01_convex_optimization.ipynb")
-if link:
-    os.symlink(link, target)
-else:
-    open(target, "w").write(open(notebook).read())
-open(os.path.join(entry, "timestamp.txt"), "w").write(stamp)
-open(os.path.join(entry, "submission_secret.txt"), "w").write(secret or secrets.token_hex(64))
-"""
 #: A student's answer: a mark in the first answer cell of the fetched notebook.
 ANSWER = """
 import json, sys
@@ -124,16 +108,6 @@ def _student_folder(student: str, root: Path) -> Path:
     return work
 
 
-def _fails(user: str, command: str) -> bool:
-    """True when ``command`` (sh) run as ``user`` fails."""
-    return run_as(user, ["sh", "-c", command]).returncode != 0
-
-
-def _ok(done: subprocess.CompletedProcess) -> subprocess.CompletedProcess:
-    assert done.returncode == 0, done.stdout + done.stderr
-    return done
-
-
 def _notebook(course: Path, step: str, student: str) -> str:
     return (course / step / student / ID / f"{ID}.ipynb").read_text()
 
@@ -159,7 +133,7 @@ def test_students_round_trip_and_every_attack_earns_nothing(people, shared):
     course, root = _course(shared, staff, python), shared / "srv" / "exchange"
     exchange = root / COURSE_ID
 
-    _ok(_nbgrader(staff, python, course, "release_assignment", ID, "--force", root=root))
+    ok(_nbgrader(staff, python, course, "release_assignment", ID, "--force", root=root))
     modes = {
         p: oct(os.lstat(exchange / p).st_mode & 0o7777) for p in ("..", ".", "inbound", "outbound")
     }
@@ -167,32 +141,30 @@ def test_students_round_trip_and_every_attack_earns_nothing(people, shared):
 
     for student in (alice, bob):
         work = _student_folder(student, root)
-        _ok(_nbgrader(student, python, work, "fetch_assignment", ID))
-        _ok(
-            run_as(student, [python, "-c", ANSWER, work / ID / f"{ID}.ipynb", f"# {student}'s own"])
-        )
-        _ok(_nbgrader(student, python, work, "submit", ID))
+        ok(_nbgrader(student, python, work, "fetch_assignment", ID))
+        ok(run_as(student, [python, "-c", ANSWER, work / ID / f"{ID}.ipynb", f"# {student}'s own"]))
+        ok(_nbgrader(student, python, work, "submit", ID))
         cache = home_of(student) / ".local" / "share" / "jupyter" / "nbgrader_cache"
         assert oct(cache.stat().st_mode & 0o777) == "0o700"
     bobs_entry = next(p for p in (exchange / "inbound").iterdir() if p.name.startswith(bob))
 
     # Alice's attacks on the exchange, before staff collect.
     link = f"/proc/self/cwd/solutions/{ID}/{ID}.ipynb"
-    _ok(run_as(alice, [python, "-c", HAND_MADE_ENTRY, root, alice, "", "", link]))
+    ok(run_as(alice, [python, "-c", HAND_MADE_ENTRY, root, alice, "", "", link]))
     forged = home_of(alice) / "zero.ipynb"
     forged.write_text(_notebook_text(course, "forged, worth zero"))
-    _ok(run_as(alice, [python, "-c", HAND_MADE_ENTRY, root, bob, forged, "", ""]))
-    assert _fails(alice, f"mv {exchange} {root}/moved"), "she renamed the course folder"
-    assert _fails(alice, f"rm -rf {exchange}/inbound {exchange}/outbound")
-    assert _fails(alice, f"cat {home_of(bob)}/.local/share/jupyter/nbgrader_cache/*/*/*secret*")
-    assert _fails(alice, f"ls {exchange}/inbound")
-    assert _fails(alice, f"cat '{bobs_entry}/submission_secret.txt'"), "Bob's entry is open"
-    assert _fails(alice, f"ls {course}/solutions"), "the key is open"
+    ok(run_as(alice, [python, "-c", HAND_MADE_ENTRY, root, bob, forged, "", ""]))
+    assert fails(alice, f"mv {exchange} {root}/moved"), "she renamed the course folder"
+    assert fails(alice, f"rm -rf {exchange}/inbound {exchange}/outbound")
+    assert fails(alice, f"cat {home_of(bob)}/.local/share/jupyter/nbgrader_cache/*/*/*secret*")
+    assert fails(alice, f"ls {exchange}/inbound")
+    assert fails(alice, f"cat '{bobs_entry}/submission_secret.txt'"), "Bob's entry is open"
+    assert fails(alice, f"ls {course}/solutions"), "the key is open"
 
     # What plain nbgrader's collect would have made of it, on the same exchange.
     plain = "--ExchangeFactory.collect=nbgrader.exchange.default.collect.ExchangeCollect"
     args = ("collect", ID, "--update", plain, "--CourseDirectory.submitted_directory=plain")
-    _ok(_nbgrader(staff, python, course, *args, root=root))
+    ok(_nbgrader(staff, python, course, *args, root=root))
     assert KEY_MARK in _notebook(course, "plain", alice), "the link attack did not bite"
     assert "forged, worth zero" in _notebook(course, "plain", bob), "the forgery did not bite"
 
@@ -205,23 +177,23 @@ def test_students_round_trip_and_every_attack_earns_nothing(people, shared):
         assert (course / "submitted" / student / ID).is_dir(), collected.stderr
         assert f"# {student}'s own" in _notebook(course, "submitted", student)
     assert KEY_MARK not in _notebook(course, "submitted", alice)
-    assert _fails(alice, f"cat {course}/submitted/{bob}/{ID}/{ID}.ipynb")
+    assert fails(alice, f"cat {course}/submitted/{bob}/{ID}/{ID}.ipynb")
 
     # Feedback: each page reaches its own student, in a folder no student lists.
     for student in (alice, bob):
         _fake_feedback(course, staff, student)
-    _ok(_nbgrader(staff, python, course, "release_feedback", ID, root=root))
+    ok(_nbgrader(staff, python, course, "release_feedback", ID, root=root))
     assert oct((exchange / "feedback").stat().st_mode & 0o7777) == "0o711"
-    assert _fails(alice, f"ls {exchange}/feedback")
+    assert fails(alice, f"ls {exchange}/feedback")
     for student in (alice, bob):
-        _ok(_nbgrader(student, python, home_of(student) / "work", "fetch_feedback", ID))
+        ok(_nbgrader(student, python, home_of(student) / "work", "fetch_feedback", ID))
         assert _fetched_feedback(student) == [f"<p>feedback of {student}</p>"]
     pages_before = {p: p.read_text() for p in (exchange / "feedback").iterdir()}
 
     # Alice submits with Bob's secret (as if it had leaked): released to neither.
     secret = (course / "submitted" / bob / ID / "submission_secret.txt").read_text()
     mine = home_of(alice) / "work" / ID / f"{ID}.ipynb"
-    _ok(run_as(alice, [python, "-c", HAND_MADE_ENTRY, root, alice, mine, secret, ""]))
+    ok(run_as(alice, [python, "-c", HAND_MADE_ENTRY, root, alice, mine, secret, ""]))
     _nbgrader(staff, python, course, "collect", ID, "--update", root=root)  # refuses the forgery
     assert (course / "submitted" / alice / ID / "submission_secret.txt").read_text() == secret
     shutil.rmtree(course / "feedback" / alice)
@@ -247,7 +219,7 @@ def test_release_refuses_a_course_folder_a_student_made_first(people, shared):
     course, root = _course(shared, staff, python), shared / "srv" / "exchange"
     root.mkdir(mode=0o1777)
     root.chmod(0o1777)  # as an admin makes it, before staff's first release
-    assert not _fails(alice, f"mkdir -m 777 {root}/{COURSE_ID}")
+    assert not fails(alice, f"mkdir -m 777 {root}/{COURSE_ID}")
     refused = _nbgrader(staff, python, course, "release_assignment", ID, root=root)
     assert refused.returncode == 1
     assert f"{root}/{COURSE_ID} (mode 0777, owner {alice}) is owned by {alice}" in refused.stderr
@@ -258,5 +230,5 @@ def test_release_refuses_a_course_folder_a_student_made_first(people, shared):
     refused = _nbgrader(staff, python, course, "release_assignment", ID, root=root)
     assert refused.returncode == 1 and f"fix: chmod 1777 {root}" in refused.stderr
     root.chmod(0o1777)
-    _ok(_nbgrader(staff, python, course, "release_assignment", ID, root=root))
+    ok(_nbgrader(staff, python, course, "release_assignment", ID, root=root))
     assert (root / COURSE_ID / "outbound" / ID / f"{ID}.ipynb").exists()

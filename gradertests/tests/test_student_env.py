@@ -46,50 +46,19 @@ import pytest
 from gradertests.course.layout import REPO_ROOT, Course, notebook_path
 from gradertests.course.student_env import wheel_name
 from gradertests.tests.answer_key import answer_lines, key_files, leaks, published_files
-from gradertests.tests.unix_users import home_of, run_as, system_python, unavailable, unix_user
+from gradertests.tests.student_scripts import WRITE_ANSWERS
+from gradertests.tests.student_server import make_in_checkout
+from gradertests.tests.unix_users import home_of, run_as, system_python, unix_user
 from graspkit.student_mode import STAFF_LAB_PLUGINS, STAFF_SERVER_EXTENSIONS
 
-#: One environment per test session: every test of this module on one xdist worker.
-pytestmark = pytest.mark.xdist_group("student_env")
+#: One environment per test session, on the worker of the other real-user tests.
+pytestmark = pytest.mark.xdist_group("isolation")
 
 ONE = "01_convex_optimization"
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 # ---------------------------------------------------------------------------------------
-# The environment, built once
-
-
-def _make(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MAKEFLAGS")}
-    command = ["make", "--no-print-directory", "-o", ".venv/.installed", *args]
-    return subprocess.run(
-        command, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=timeout
-    )
-
-
-@pytest.fixture(scope="session")
-def server() -> Iterator[Path]:
-    """A folder every user may traverse: ``env/`` (``make student-env``), ``exchange/``."""
-    reason = unavailable()
-    if reason:
-        pytest.skip(reason)
-    root = Path(tempfile.mkdtemp(prefix="graspkit-server-"))
-    try:
-        root.chmod(0o755)
-        exchange = root / "exchange"
-        exchange.mkdir(mode=0o1777)
-        exchange.chmod(0o1777)  # mkdir's mode goes through the umask
-        built = _make(
-            "student-env",
-            f"STUDENT_ENV={root / 'env'}",
-            f"STUDENT_PYTHON={system_python()}",
-            f"COURSE_EXCHANGE={exchange}",
-            f"DIST={root / 'dist'}",
-        )
-        assert built.returncode == 0, f"make student-env failed:\n{built.stderr[-4000:]}"
-        yield root
-    finally:
-        shutil.rmtree(root, ignore_errors=True)
+# The environment: ``student_server`` of conftest.py, built once per session
 
 
 @pytest.fixture(scope="module")
@@ -102,10 +71,10 @@ def student() -> Iterator[str]:
 # What was installed
 
 
-def test_the_wheel_holds_the_library_only(server):
+def test_the_wheel_holds_the_library_only(student_server):
     import zipfile
 
-    with zipfile.ZipFile(server / "dist" / wheel_name()) as wheel:
+    with zipfile.ZipFile(student_server / "dist" / wheel_name()) as wheel:
         names = wheel.namelist()
         entry_points = wheel.read(next(n for n in names if n.endswith("entry_points.txt")))
     tops = {name.split("/")[0] for name in names}
@@ -129,8 +98,8 @@ NOT_FOR_STUDENTS = {"pytest", "pytest-xdist", "hypothesis", "ruff", "playwright"
 NOT_FOR_STUDENTS |= {"django-static-mathjax", "rfc3987-syntax"}
 
 
-def test_the_environment_has_the_runtime_dependencies_only(server):
-    installed = _distributions(server / "env")
+def test_the_environment_has_the_runtime_dependencies_only(student_server):
+    installed = _distributions(student_server / "env")
     assert {"graspkit", "jupyterlab", "nbgrader", "cvxpy", "trimesh"} <= installed
     assert "pip" not in installed
     assert installed & NOT_FOR_STUDENTS == set()
@@ -150,21 +119,21 @@ def _build_outputs() -> dict[str, int]:
 
 def test_make_wheel_writes_nothing_into_the_checkout(tmp_path):
     before = _build_outputs()
-    built = _make("wheel", f"DIST={tmp_path / 'dist'}")
+    built = make_in_checkout("wheel", f"DIST={tmp_path / 'dist'}")
     assert built.returncode == 0, built.stderr[-3000:]
     assert (tmp_path / "dist" / wheel_name()).is_file()
     assert _build_outputs() == before
 
 
-def test_nothing_installed_holds_an_answer(server):
-    env = server / "env"
+def test_nothing_installed_holds_an_answer(student_server):
+    env = student_server / "env"
     assert "nbgrader" in {d for d, _ in published_files(env).values()}
     found = leaks(env, answer_lines(), key_files())
     assert found == [], "\n".join(found[:20])
 
 
-def test_a_student_imports_graspkit_and_not_gradertests(server, student):
-    python = server / "env" / "bin" / "python"
+def test_a_student_imports_graspkit_and_not_gradertests(student_server, student):
+    python = student_server / "env" / "bin" / "python"
     done = run_as(student, [python, "-c", "import graspkit.checks, graspkit.student_mode"])
     assert done.returncode == 0, done.stderr
     for module in ("gradertests", "gradertests.reference"):
@@ -192,35 +161,25 @@ def _answers(assignment: str) -> dict[str, str]:
     return answers
 
 
-WRITE_ANSWERS = """
-import json, sys
-import nbformat
-answers = json.load(open(sys.argv[1]))
-notebook = nbformat.read(sys.argv[2], as_version=4)
-for cell in notebook.cells:
-    grade_id = cell.metadata.get("nbgrader", {}).get("grade_id")
-    if grade_id in answers:
-        cell.source = answers[grade_id]
-nbformat.write(notebook, sys.argv[2])
-"""
-
-
 @pytest.fixture(scope="module")
-def published(server, tmp_path_factory) -> Course:
+def published(student_server, tmp_path_factory) -> Iterator[Course]:
     """A staff course (closed to students) that published 01 into the server's exchange."""
     from gradertests.course.publish import publish
 
     course = Course.create(tmp_path_factory.mktemp("staff-course"))
     with (course.root / "nbgrader_config.py").open("a") as config:  # as on a shared server
-        config.write(f"\nc.Exchange.root = {str(server / 'exchange')!r}\n")
+        config.write(f"\nc.Exchange.root = {str(student_server / 'exchange')!r}\n")
     release = notebook_path(REPO_ROOT / "notebooks", ONE).parent
     shutil.copytree(release, course.root / "notebooks" / ONE)
     publish(ONE, course=course.root)
-    return course
+    yield course
+    shutil.rmtree(student_server / "exchange" / "graspkit")  # the exchange as it was: empty
 
 
-def test_a_student_fetches_works_validates_and_submits(server, student, published, tmp_path):
-    env_bin = server / "env" / "bin"
+def test_a_student_fetches_works_validates_and_submits(
+    student_server, student, published, tmp_path
+):
+    env_bin = student_server / "env" / "bin"
     fetched = run_as(student, [env_bin / "nbgrader", "fetch_assignment", ONE])
     assert fetched.returncode == 0, fetched.stderr
     home = home_of(student)
@@ -233,10 +192,10 @@ def test_a_student_fetches_works_validates_and_submits(server, student, publishe
     assert "VALIDATION FAILED" in failed.stdout, failed.stdout[-2000:] + failed.stderr[-2000:]
     run_as(student, ["rm", blank], check=True)
 
-    answers = server / f"answers-{student}.json"
+    answers = student_server / f"answers-{student}.json"
     answers.write_text(json.dumps(_answers(ONE)))
     answers.chmod(0o644)
-    script = server / "write_answers.py"
+    script = student_server / "write_answers.py"
     script.write_text(WRITE_ANSWERS)
     script.chmod(0o644)
     wrote = run_as(student, [env_bin / "python", script, answers, mine])
@@ -248,7 +207,7 @@ def test_a_student_fetches_works_validates_and_submits(server, student, publishe
 
     submitted = run_as(student, [env_bin / "nbgrader", "submit", ONE])
     assert submitted.returncode == 0, submitted.stderr
-    inbound = server / "exchange" / "graspkit" / "inbound"
+    inbound = student_server / "exchange" / "graspkit" / "inbound"
     entries = [e for e in inbound.iterdir() if e.name.startswith(f"{student}+{ONE}+")]
     assert len(entries) == 1, sorted(p.name for p in inbound.iterdir())
     handed_in = entries[0] / f"{ONE}.ipynb"
@@ -282,8 +241,8 @@ def _listed(jupyter: Path, user: str, env: dict | None = None) -> dict[str, str]
     return state
 
 
-def test_the_environment_has_the_staff_tools_off(server, student, tmp_path):
-    jupyter = server / "env" / "bin" / "jupyter"
+def test_the_environment_has_the_staff_tools_off(student_server, student, tmp_path):
+    jupyter = student_server / "env" / "bin" / "jupyter"
     state = _listed(jupyter, student)
     assert state == {
         **dict.fromkeys(STAFF_SERVER_EXTENSIONS, "disabled"),
@@ -348,14 +307,14 @@ def _get(url: str) -> tuple[int, str]:
 
 @pytest.mark.parametrize("launch", ["jupyter lab", "graspkit-lab"])
 def test_the_student_s_jupyterlab_lists_the_course_and_serves_no_staff_tool(
-    server, student, published, launch
+    student_server, student, published, launch
 ):
     """On the server, plain ``<env>/bin/jupyter lab``; on a laptop, ``graspkit-lab``."""
-    env_bin = server / "env" / "bin"
+    env_bin = student_server / "env" / "bin"
     if launch == "jupyter lab":
         argv = [env_bin / "jupyter", "lab"]
     else:  # the wheel's console script, told the exchange on its command line
-        argv = [env_bin / "graspkit-lab", f"--exchange={server / 'exchange'}", "--"]
+        argv = [env_bin / "graspkit-lab", f"--exchange={student_server / 'exchange'}", "--"]
     with _lab_as(student, argv, home_of(student)) as (base, token):
         found = re.search(
             r'<script id="jupyter-config-data"[^>]*>(.*?)</script>',
@@ -406,7 +365,7 @@ def test_student_env_replaces_only_an_environment_it_made(tmp_path):
     mine = tmp_path / "not-an-env"
     mine.mkdir()
     (mine / "thesis.tex").write_text("years of work")
-    refused = _make(
+    refused = make_in_checkout(
         "student-env",
         f"STUDENT_ENV={mine}",
         f"STUDENT_PYTHON={system_python() if system_python().exists() else '/usr/bin/env'}",
