@@ -49,8 +49,8 @@ nbformat.write(notebook, sys.argv[2])
 
 
 def fails(user: str, command: str) -> bool:
-    """True when ``command`` (sh) run as ``user`` fails."""
-    return run_as(user, ["sh", "-c", command]).returncode != 0
+    """True when ``command`` (sh) run as ``user`` fails (its output may be binary)."""
+    return run_as(user, ["sh", "-c", command], text=False).returncode != 0
 
 
 def ok(done: subprocess.CompletedProcess) -> subprocess.CompletedProcess:
