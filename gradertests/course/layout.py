@@ -24,6 +24,7 @@ __all__ = [
     "REPO_ROOT",
     "Course",
     "CellScore",
+    "NbgraderFailed",
     "all_assignments",
     "present_assignments",
     "notebook_path",
@@ -51,6 +52,28 @@ def notebook_path(directory: Path, assignment: str) -> Path:
 def topic_of(assignment: str) -> str:
     """The module name of an assignment: ``01_convex_optimization`` -> ``convex_optimization``."""
     return assignment.split("_", 1)[1]
+
+
+class NbgraderFailed(RuntimeError):
+    """An nbgrader command of :meth:`Course.nbgrader` failed; :attr:`reasons` says why.
+
+    Examples
+    --------
+    >>> log = ["[App | CRITICAL] no root", "[App | ERROR] release_assignment failed"]
+    >>> failed = NbgraderFailed("it failed", chr(10).join(log))
+    >>> failed.reasons
+    ['no root']
+    """
+
+    def __init__(self, message: str, stderr: str) -> None:
+        super().__init__(message)
+        self.stderr = stderr
+
+    @property
+    def reasons(self) -> list[str]:
+        """What nbgrader logged as CRITICAL: the reasons it gave for stopping."""
+        marker = "| CRITICAL] "
+        return [line.split(marker, 1)[1] for line in self.stderr.splitlines() if marker in line]
 
 
 @dataclass(frozen=True)
@@ -121,9 +144,10 @@ class Course:
         with log.open("a") as handle:
             handle.write(f"$ {' '.join(args)}\n{result.stdout}{result.stderr}\n")
         if result.returncode != 0:
-            raise RuntimeError(
+            raise NbgraderFailed(
                 f"nbgrader {' '.join(args)} failed with exit code {result.returncode}; "
-                f"see {log}:\n{result.stderr[-3000:]}"
+                f"see {log}:\n{result.stderr[-3000:]}",
+                result.stderr,
             )
         return result
 

@@ -26,7 +26,7 @@ import nbformat
 from nbgrader.utils import parse_utc
 
 from gradertests.course.config import course_settings, exchange_root, load_config
-from gradertests.course.layout import REPO_ROOT, Course, notebook_path
+from gradertests.course.layout import REPO_ROOT, Course, NbgraderFailed, notebook_path
 from gradertests.course.release import is_generated
 
 __all__ = ["PublishRefused", "answers_given_away", "check_publishable", "main"]
@@ -114,7 +114,12 @@ def publish(assignment: str, now: datetime | None = None, course: Path = REPO_RO
     """Check, then ``nbgrader release_assignment`` (again if it was published before)."""
     now = datetime.now(UTC).replace(tzinfo=None) if now is None else now
     check_publishable(assignment, now, course)
-    Course(course).nbgrader("release_assignment", assignment, "--force")
+    try:
+        Course(course).nbgrader("release_assignment", assignment, "--force")
+    except NbgraderFailed as failed:  # the exchange refused (graspkit.exchange says why)
+        if not failed.reasons:
+            raise
+        raise PublishRefused("; ".join(failed.reasons)) from None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -53,9 +53,13 @@ def clone(tmp_path_factory) -> Path:
     return root
 
 
-def make(clone: Path, *args: str, timeout: float = 900) -> subprocess.CompletedProcess:
-    """``make ARGS`` in the clone, never (re)installing the linked venv."""
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MAKEFLAGS")}
+def make(
+    clone: Path, *args: str, timeout: float = 900, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
+    """``make ARGS`` in the clone, never (re)installing the linked venv; ``env`` is added."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MAKEFLAGS")} | (
+        env or {}
+    )
     return subprocess.run(
         ["make", "--no-print-directory", "-o", ".venv/.installed", *args],
         cwd=clone,
@@ -140,6 +144,21 @@ def test_a_changed_page_reaches_the_release_without_a_kept_copy(clone, tmp_path)
     assert "KEPT:" in result.stdout
     kept = list((repo / "kept" / ONE).glob("conventions-*.md"))
     assert [p.read_text() for p in kept] == ["a student's own edit of the page"]
+
+
+def test_publish_on_an_unsafe_exchange_says_so_and_names_the_fix(clone, tmp_path):
+    root = tmp_path / "exchange"
+    root.mkdir()
+    root.chmod(0o777)  # nbgrader's own mode for the root: no sticky bit
+    result = make(clone, "publish", f"ID={ONE}", env={"GRASPKIT_EXCHANGE": str(root)})
+    assert result.returncode != 0
+    assert f"not published: the exchange is unsafe, nothing was released: {root}" in result.stderr
+    assert f"fix: chmod 1777 {root}" in result.stderr and "Traceback" not in result.stderr
+    assert not (root / "graspkit").exists()
+    root.chmod(0o1777)
+    result = make(clone, "publish", f"ID={ONE}", env={"GRASPKIT_EXCHANGE": str(root)})
+    assert result.returncode == 0, result.stderr
+    assert (root / "graspkit" / "outbound" / ONE / f"{ONE}.ipynb").exists()
 
 
 def test_publish_refuses_an_edited_release_and_answers_of_open_assignments(clone):
