@@ -29,12 +29,9 @@ import os
 import re
 import secrets
 import shutil
-import signal
-import socket
 import subprocess
 import sys
 import tempfile
-import time
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
@@ -46,6 +43,7 @@ import pytest
 from gradertests.course.layout import REPO_ROOT, Course, notebook_path
 from gradertests.course.student_env import wheel_name
 from gradertests.tests.answer_key import answer_lines, key_files, leaks, published_files
+from gradertests.tests.servers import free_port, serving
 from gradertests.tests.unix_users import home_of, run_as, system_python, unavailable, unix_user
 from graspkit.student_mode import STAFF_LAB_PLUGINS, STAFF_SERVER_EXTENSIONS
 
@@ -300,42 +298,14 @@ def test_the_environment_has_the_staff_tools_off(server, student, tmp_path):
 @contextlib.contextmanager
 def _lab_as(user: str, argv: list, home: Path) -> Iterator[tuple[str, str]]:
     """Start ``argv`` (a JupyterLab) as ``user``, in its home; yield (base url, token)."""
-    port, token = _free_port(), "t" + secrets.token_hex(8)
+    port, token = free_port(), "t" + secrets.token_hex(8)
     argv = [*map(str, argv), "--no-browser", "--ServerApp.ip=127.0.0.1", f"--port={port}"]
     argv.append(f"--IdentityProvider.token={token}")
     clean = [f"HOME={home}", "LANG=C.UTF-8", f"PATH={Path(argv[0]).parent}:/usr/bin:/bin"]
     command = ["runuser", "-u", user, "--", "env", "-i", *clean, *argv]
-    log = tempfile.TemporaryFile()
-    process = subprocess.Popen(
-        command, cwd=home, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
-    )
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 180
-        while True:
-            log.seek(0)
-            assert process.poll() is None, f"{argv[0]} exited:\n{log.read().decode()[-3000:]}"
-            assert time.monotonic() < deadline, f"no answer:\n{log.read().decode()[-3000:]}"
-            with contextlib.suppress(OSError):
-                with urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2):
-                    break
-            time.sleep(0.5)
-        yield base, token
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait(timeout=30)
-        log.close()
-
-
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
+    with tempfile.TemporaryDirectory() as scratch:
+        with serving(command, port, token, Path(scratch) / "lab.log", cwd=home) as base:
+            yield base, token
 
 
 def _get(url: str) -> tuple[int, str]:

@@ -13,11 +13,8 @@ import json
 import os
 import re
 import shutil
-import signal
-import socket
 import subprocess
 import sys
-import time
 import urllib.error
 import urllib.request
 from datetime import datetime
@@ -30,6 +27,7 @@ from nbclient import NotebookClient
 from gradertests.course.layout import REPO_ROOT, notebook_path, present_assignments
 from gradertests.course.publish import PublishRefused, answers_given_away, check_publishable
 from gradertests.course.release import is_generated
+from gradertests.tests.servers import free_port, serving
 
 ONE = "01_convex_optimization"
 MARK = "# my own work, typed in by a student"
@@ -196,48 +194,17 @@ def test_an_edited_release_is_not_published(tmp_path):
         check_publishable(ONE, datetime(2026, 1, 1), course)
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 @contextlib.contextmanager
 def running_lab(clone: Path, lab_dir: str, timeout: float = 180):
     """``make lab LAB_DIR=... LAB_ARGS=...`` in its own process group; yields (url, token)."""
-    port, token = _free_port(), "t" + os.urandom(8).hex()
+    port, token = free_port(), "t" + os.urandom(8).hex()
     args = f"--no-browser --ServerApp.ip=127.0.0.1 --port={port} --IdentityProvider.token={token}"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MAKEFLAGS")}
     env["JUPYTER_RUNTIME_DIR"] = str(clone / "build" / "runtime")
     log = clone / f"lab-{lab_dir.replace('/', '-')}.log"
-    with log.open("w") as out:
-        process = subprocess.Popen(
-            ["make", "-o", ".venv/.installed", "lab", f"LAB_DIR={lab_dir}", f"LAB_ARGS={args}"],
-            cwd=clone,
-            env=env,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + timeout
-        while True:
-            assert process.poll() is None, f"make lab exited:\n{log.read_text()[-3000:]}"
-            assert time.monotonic() < deadline, f"no answer from make lab:\n{log.read_text()}"
-            with contextlib.suppress(OSError):
-                with urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2):
-                    break
-            time.sleep(0.5)
+    command = ["make", "-o", ".venv/.installed", "lab", f"LAB_DIR={lab_dir}", f"LAB_ARGS={args}"]
+    with serving(command, port, token, log, cwd=clone, env=env, timeout=timeout) as base:
         yield base, token, log
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait(timeout=30)
 
 
 def _status(url: str) -> int:

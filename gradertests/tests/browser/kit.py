@@ -22,7 +22,6 @@ import contextlib
 import os
 import re
 import secrets
-import socket
 import subprocess
 import sys
 import time
@@ -33,6 +32,7 @@ import nbformat
 import pytest
 
 from gradertests.course.layout import REPO_ROOT
+from gradertests.tests.servers import free_port
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -79,12 +79,6 @@ except ImportError:  # the tests are skipped (MARKS); the names stay importable
     Page = PlaywrightTimeout = sync_playwright = None
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 class Lab:
     """A JupyterLab server on 127.0.0.1 serving a scratch folder.
 
@@ -96,7 +90,7 @@ class Lab:
     def __init__(self, root: Path, launcher: list[str] | None = None) -> None:
         self.root = root
         self.launcher = launcher
-        self.port = _free_port()
+        self.port = free_port()
         self.token = secrets.token_hex(16)
         self.base = f"http://127.0.0.1:{self.port}"
         self.log = root / "jupyterlab.log"
