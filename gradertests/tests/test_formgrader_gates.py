@@ -3,8 +3,10 @@ buttons send, to staff's ``make lab LAB_DIR=solutions`` (the browser test presse
 
 from __future__ import annotations
 
+import secrets
 import shutil
 import stat
+from datetime import UTC, datetime
 
 import pytest
 
@@ -65,10 +67,13 @@ def test_collect_leaves_the_submission_staff_only_whatever_its_inbound_modes(ser
     course, lab = served
     inbound = exchange_root(load_config(course.root)) / "graspkit" / "inbound"
     inbound.mkdir(parents=True, exist_ok=True)
-    entry = inbound / f"root+{SAFE}+2026-12-01 12:00:00.000000 UTC+abc"  # nbgrader submit's name
+    # What nbgrader's submit writes (the kit's collect refuses anything else), now.
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S.%f %Z")
+    entry = inbound / f"root+{SAFE}+{stamp}+{secrets.token_urlsafe(9)}"
     entry.mkdir()
     shutil.copy(course.path("notebooks", SAFE), entry)
-    (entry / "timestamp.txt").write_text("2026-12-01 12:00:00.000000 UTC")
+    (entry / "timestamp.txt").write_text(stamp)
+    (entry / "submission_secret.txt").write_text(secrets.token_hex(64))
     for path in (entry, *entry.iterdir()):
         path.chmod(0o777)  # a student's umask of 0: nbgrader's copytree carries it over
     result = Formgrader(lab).press(SAFE, "collect")
@@ -79,4 +84,5 @@ def test_collect_leaves_the_submission_staff_only_whatever_its_inbound_modes(ser
         SAFE: "0o700",
         f"{SAFE}.ipynb": "0o600",
         "timestamp.txt": "0o600",
+        "submission_secret.txt": "0o600",
     }, modes
