@@ -24,8 +24,10 @@ Alice attacks:
 
 Each earns nothing, reads nothing, changes nothing: the gradebook holds exactly 8.0 for
 Bob and 3.0 for Alice, each student's feedback page carries her own score, and ``make
-check-course``'s module passes for both. With plain nbgrader's collect
-(``PLAIN_COLLECT``) the same run gives Alice 8.0 and Bob 0.0.
+check-course``'s module passes for both once root removed the two entries collect refused
+(before, it lists them, and only them, as readable by Bob: Alice made them with her own
+umask). With plain nbgrader's collect (``PLAIN_COLLECT``) the same run gives Alice 8.0
+and Bob 0.0.
 """
 
 from __future__ import annotations
