@@ -11,8 +11,6 @@ every hidden check both pass and fail.
 from __future__ import annotations
 
 import functools
-import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,7 +22,7 @@ from gradertests.course.submissions import Submission, graded_test_cells, submit
 from gradertests.fixtures import class_of
 from gradertests.grading import grade
 from gradertests.tests.student_server import build_student_server
-from gradertests.tests.unix_users import unavailable, user_python
+from gradertests.tests.unix_users import open_folder, unavailable, user_python
 
 ASSIGNMENTS = present_assignments()
 
@@ -91,12 +89,8 @@ def kit_python() -> Path:
     reason = unavailable()
     if reason:
         pytest.skip(reason)
-    root = Path(tempfile.mkdtemp(prefix="graspkit-python-"))
-    try:
-        root.chmod(0o755)
+    with open_folder("graspkit-python-") as root:
         yield user_python(root)
-    finally:
-        shutil.rmtree(root, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
@@ -110,9 +104,5 @@ def student_server() -> Path:
     reason = unavailable()
     if reason:
         pytest.skip(reason)
-    root = Path(tempfile.mkdtemp(prefix="graspkit-server-"))
-    try:
-        root.chmod(0o755)
+    with open_folder("graspkit-server-") as root:
         yield build_student_server(root)
-    finally:
-        shutil.rmtree(root, ignore_errors=True)

@@ -4,13 +4,10 @@ rename, an exchange root without its sticky bit, an ACL that opens a staff file)
 
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
 import stat
 import struct
 import subprocess
-import tempfile
 from pathlib import Path
 
 import pytest
@@ -27,20 +24,9 @@ from gradertests.course.check import (
     granted,
 )
 from gradertests.course.layout import REPO_ROOT
-from gradertests.tests.unix_users import make_user, remove_user, run_as, unavailable
+from gradertests.tests.unix_users import make_user, open_folder, remove_user, run_as, unavailable
 
 pytestmark = pytest.mark.skipif(unavailable() is not None, reason=str(unavailable()))
-
-
-@contextlib.contextmanager
-def scratch_folder():
-    """A folder under the temporary folder every user can search (pytest's are 0700)."""
-    base = Path(tempfile.mkdtemp(prefix="graspkit-check-"))
-    base.chmod(0o755)
-    try:
-        yield base
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +89,7 @@ def _refused(said: str) -> list[str]:
 
 def test_an_exchange_as_the_policy_wants_it_passes_and_each_loosened_mode_fails(people, kit_python):
     student, classmate, staff = people
-    with scratch_folder() as base:
+    with open_folder("graspkit-check-") as base:
         course, exchange = _course(base, staff, inbound_mode=0o3733)  # inbound sticky
         _entry(exchange, student, student)
         theirs = _entry(exchange, classmate, classmate, mode=0o700)
@@ -132,7 +118,7 @@ def test_an_exchange_as_the_policy_wants_it_passes_and_each_loosened_mode_fails(
 
 def test_a_classmates_entry_in_an_inbound_without_the_sticky_bit_is_refused(people, kit_python):
     student, classmate, staff = people
-    with scratch_folder() as base:
+    with open_folder("graspkit-check-") as base:
         course, exchange = _course(base, staff, inbound_mode=0o2733)  # nbgrader's inbound
         _entry(exchange, student, student)
         theirs = _entry(exchange, classmate, classmate, mode=0o700)
@@ -155,7 +141,7 @@ def test_access_is_what_the_kernel_grants_the_account_modes_and_acls_alike(peopl
     student, _, staff = people
     account = Account.of(student)
     anyone = 0xFFFFFFFF  # the id of an ACL entry that names no one
-    with scratch_folder() as base:
+    with open_folder("graspkit-check-") as base:
         cases = {
             "0600": (0o600, None),
             "0604": (0o604, None),
@@ -187,7 +173,7 @@ def test_access_is_what_the_kernel_grants_the_account_modes_and_acls_alike(peopl
 
 def test_the_staff_only_pass_fixes_what_staff_own_and_names_what_it_cannot(people, kit_python):
     student, _, staff = people
-    with scratch_folder() as base:
+    with open_folder("graspkit-check-") as base:
         course, _ = _course(base, staff)
         mine = course / "submitted" / student / "01"
         mine.mkdir(parents=True)

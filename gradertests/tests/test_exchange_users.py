@@ -26,13 +26,19 @@ import json
 import os
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 import pytest
 
 from gradertests.tests.student_scripts import HAND_MADE_ENTRY, fails, ok
-from gradertests.tests.unix_users import home_of, make_user, remove_user, run_as, user_checkout
+from gradertests.tests.unix_users import (
+    home_of,
+    make_user,
+    open_folder,
+    remove_user,
+    run_as,
+    user_checkout,
+)
 
 ID = "01_convex_optimization"
 COURSE_ID = "graspkit"
@@ -66,12 +72,8 @@ def people(kit_python):
 @pytest.fixture
 def shared(people):
     """A folder open to all (pytest's are ``0700``) with the course and a place for the root."""
-    base = Path(tempfile.mkdtemp(prefix="graspkit-exchange-"))
-    try:
-        base.chmod(0o755)
+    with open_folder("graspkit-exchange-") as base:
         yield base
-    finally:
-        shutil.rmtree(base, ignore_errors=True)
 
 
 def _course(base: Path, staff: str, python: Path) -> Path:

@@ -44,7 +44,7 @@ from gradertests.tests.answer_key import answer_lines, key_files, leaks, publish
 from gradertests.tests.servers import free_port, serving
 from gradertests.tests.student_scripts import WRITE_ANSWERS
 from gradertests.tests.student_server import make_in_checkout
-from gradertests.tests.unix_users import home_of, run_as, system_python, unix_user
+from gradertests.tests.unix_users import home_of, open_folder, run_as, system_python, unix_user
 from graspkit.student_mode import STAFF_LAB_PLUGINS, STAFF_SERVER_EXTENSIONS
 
 #: One environment per test session, on the worker of the other real-user tests.
@@ -309,10 +309,8 @@ def test_the_student_s_jupyterlab_lists_the_course_and_serves_no_staff_tool(
 def test_a_python_some_user_cannot_run_is_refused(tmp_path):
     from gradertests.course.student_env import check_runnable_by_all
 
-    open_folder = Path(tempfile.mkdtemp(prefix="graspkit-python-"))
-    try:
-        open_folder.chmod(0o755)
-        python = open_folder / "python3"
+    with open_folder("graspkit-python-") as folder:
+        python = folder / "python3"
         shutil.copy("/usr/bin/env", python)
         python.chmod(0o755)
         assert check_runnable_by_all(python) == python.resolve()
@@ -320,11 +318,9 @@ def test_a_python_some_user_cannot_run_is_refused(tmp_path):
         with pytest.raises(ValueError, match="every user may run, got .*python3'; pick"):
             check_runnable_by_all(python)
         python.chmod(0o755)
-        open_folder.chmod(0o700)  # as pyenv's under /root
-        with pytest.raises(ValueError, match=f"{open_folder} is closed to other users"):
+        folder.chmod(0o700)  # as pyenv's under /root
+        with pytest.raises(ValueError, match=f"{folder} is closed to other users"):
             check_runnable_by_all(python)
-    finally:
-        shutil.rmtree(open_folder)
 
 
 def test_student_env_replaces_only_an_environment_it_made(tmp_path):

@@ -6,7 +6,6 @@ from __future__ import annotations
 import grp
 import os
 import pwd
-import shutil
 import stat
 import subprocess
 import sys
@@ -22,6 +21,7 @@ from gradertests.tests.unix_users import (
     home_of,
     make_group,
     make_user,
+    open_folder,
     remove_group,
     remove_user,
     run_as,
@@ -149,9 +149,7 @@ def test_user_python_opens_a_checkout_made_with_a_strict_umask(tmp_path):
     key = checkout / "gradertests" / "secretive" / "module.py"
     key.write_text("ANSWER = 42\n")
     key.chmod(0o600)
-    root = Path(tempfile.mkdtemp(prefix="graspkit-python-"))
-    try:
-        root.chmod(0o755)
+    with open_folder("graspkit-python-") as root:
         python = user_python(root, checkout=checkout)
         with unix_user() as name:
             read = run_as(
@@ -159,5 +157,3 @@ def test_user_python_opens_a_checkout_made_with_a_strict_umask(tmp_path):
             )
             assert (read.returncode, read.stdout) == (0, "42\n"), read.stderr
         assert stat.S_IMODE(key.stat().st_mode) == 0o600  # the original is left as it was
-    finally:
-        shutil.rmtree(root, ignore_errors=True)

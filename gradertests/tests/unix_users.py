@@ -35,6 +35,7 @@ __all__ = [
     "home_of",
     "make_group",
     "make_user",
+    "open_folder",
     "remove_group",
     "remove_user",
     "run_as",
@@ -297,6 +298,38 @@ def unix_user(prefix: str = "gk", groups: Sequence[str] = ()) -> Iterator[str]:
         yield name
     finally:
         remove_user(name)
+
+
+@contextlib.contextmanager
+def open_folder(prefix: str = "graspkit-") -> Iterator[Path]:
+    """A new folder in the temporary folder that every user may search, removed after the block.
+
+    pytest's own temporary folders are ``0700``, closed to the users a test makes.
+
+    Parameters
+    ----------
+    prefix : str
+        The start of the folder's name.
+
+    Yields
+    ------
+    Path
+        The folder, mode ``0755``.
+
+    Examples
+    --------
+    >>> with open_folder("graspkit-doctest-") as folder:
+    ...     oct(folder.stat().st_mode & 0o777)
+    '0o755'
+    >>> folder.exists()
+    False
+    """
+    folder = Path(tempfile.mkdtemp(prefix=prefix))
+    try:
+        folder.chmod(0o755)
+        yield folder
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def run_as(
