@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import grp
 import os
-import pwd
 import stat
 import subprocess
 import sys
@@ -41,6 +40,7 @@ from pathlib import Path
 from traitlets.config import Config
 
 from gradertests.course.config import GraspkitCourse, configured, gradebook_url, load_config
+from graspkit.exchange.folders import user_name
 
 __all__ = [
     "StaffModes",
@@ -170,13 +170,6 @@ def staff_paths(course_root: Path, config: Config) -> list[Path]:
     return paths
 
 
-def _owner(uid: int) -> str:
-    try:
-        return pwd.getpwuid(uid).pw_name
-    except KeyError:
-        return f"uid {uid}"
-
-
 def _fix(path: Path, modes: StaffModes) -> str | None:
     """Give one entry the staff modes (and group); None, or why it could not."""
     found = path.lstat()
@@ -190,7 +183,7 @@ def _fix(path: Path, modes: StaffModes) -> str | None:
             os.chmod(path, wanted)
     except PermissionError:
         return (
-            f"{path}: owned by {_owner(found.st_uid)}, mode {oct(stat.S_IMODE(found.st_mode))}; "
+            f"{path}: owned by {user_name(found.st_uid)}, mode {oct(stat.S_IMODE(found.st_mode))}; "
             f"it should be {oct(wanted)}"
         )
     return None

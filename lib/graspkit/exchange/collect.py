@@ -46,17 +46,11 @@ from traitlets import Bool, Float, Integer, Unicode, default
 from .entry import Limits, copy_entry, student_uid
 from .folders import COURSE_MODE, INBOUND_MODE, UnsafeFolder, check_folder
 from .release import course_groups
-from .submission import EntryName, Refused, check_secret, entry_name
+from .submission import EntryName, Refused, check_secret, entry_name, read_small
+
+SECRET_FILE = "submission_secret.txt"
 
 __all__ = ["SafeCollect"]
-
-
-def _read_small(path: Path, what: str) -> str:
-    try:
-        with open(path, encoding="utf-8", errors="replace") as handle:
-            return handle.read(1024)
-    except FileNotFoundError:
-        raise Refused(f"has no {what}") from None
 
 
 class SafeCollect(ExchangeCollect):
@@ -227,10 +221,8 @@ class SafeCollect(ExchangeCollect):
             except OSError as error:
                 raise Refused(f"could not be copied ({error})") from None
             self._check_time(entry, staged, changed)
-            check_secret(
-                _read_small(staged / "submission_secret.txt", "submission_secret.txt"),
-                "submission_secret.txt",
-            )
+            secret = read_small(staged / SECRET_FILE, f"has no {SECRET_FILE}")
+            check_secret(secret, SECRET_FILE)
             self._set_modes(staged)
         except BaseException:
             shutil.rmtree(staged, ignore_errors=True)
@@ -238,7 +230,7 @@ class SafeCollect(ExchangeCollect):
         return staged
 
     def _check_time(self, entry: EntryName, staged: Path, changed: float) -> None:
-        text = _read_small(staged / "timestamp.txt", "timestamp.txt").strip()
+        text = read_small(staged / "timestamp.txt", "has no timestamp.txt").strip()
         try:
             written = parse_utc(text)
         except (ValueError, OverflowError):

@@ -35,7 +35,7 @@ from nbgrader.utils import notebook_hash
 
 from .folders import FEEDBACK_MODE, ensure_folder
 from .release import course_groups, ensure_course
-from .submission import Refused, check_secret
+from .submission import Refused, check_secret, read_small
 
 __all__ = ["SafeReleaseFeedback"]
 
@@ -64,12 +64,7 @@ class Page:
 def read_secret(folder: Path) -> str:
     """The secret in ``folder/submission_secret.txt``; :class:`Refused` if bad or missing."""
     path = folder / "submission_secret.txt"
-    try:
-        with open(path, encoding="utf-8", errors="replace") as handle:
-            text = handle.read(1024)
-    except FileNotFoundError:
-        raise Refused(f"{path} does not exist") from None
-    return check_secret(text, str(path))
+    return check_secret(read_small(path, f"{path} does not exist"), str(path))
 
 
 class SafeReleaseFeedback(ExchangeReleaseFeedback):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from datetime import datetime
+from pathlib import Path
 
 from nbgrader.utils import parse_utc
 
@@ -82,6 +83,26 @@ def entry_name(name: str) -> EntryName:
             f"(<student>+<assignment>+<timestamp>[+<12 random characters>])"
         )
     return EntryName(name, parts[0], parts[1], _timestamp(parts[2], name))
+
+
+def read_small(path: Path, missing: str) -> str:
+    """The start (1 KiB at most) of a small file of an entry: a time, a secret.
+
+    A file a student wrote may be huge; only what such a file may hold is read.
+    :class:`Refused`, saying ``missing``, when there is none.
+
+    Examples
+    --------
+    >>> read_small(Path("/no/such/timestamp.txt"), "has no timestamp.txt")
+    Traceback (most recent call last):
+    ...
+    graspkit.exchange.submission.Refused: has no timestamp.txt
+    """
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            return handle.read(1024)
+    except FileNotFoundError:
+        raise Refused(missing) from None
 
 
 def check_secret(text: str, where: str) -> str:
