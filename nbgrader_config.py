@@ -23,7 +23,7 @@ c.CourseDirectory.feedback_directory = "feedback"
 # "/srv/nbgrader/exchange", here or with the environment variable GRASPKIT_EXCHANGE.
 c.Exchange.root = os.environ.get("GRASPKIT_EXCHANGE") or os.path.join(COURSE_ROOT, "exchange")
 
-# The kit's exchange classes (graspkit/exchange.py says what each refuses), for every
+# The kit's exchange classes (graspkit/exchange/ says what each refuses), for every
 # nbgrader command and the formgrader alike.
 from graspkit.exchange import STAFF_EXCHANGE, configure  # noqa: E402
 
